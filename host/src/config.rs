@@ -1,0 +1,483 @@
+//! The flight-model JSON format.
+//!
+//! Every object is parsed with `deny_unknown_fields`, so that a misspelt key is an error with
+//! its line and column, never a silently ignored setting. Maps keep their JSON order (the order
+//! of models breaks ties in the call order).
+
+use std::path::{Path, PathBuf};
+
+use indexmap::IndexMap;
+use serde::Deserialize;
+
+use crate::error::ConfigError;
+
+/// A flight model.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightModel {
+    /// One line naming the flight.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Plugin libraries to load: short names looked up on the plugin path (`environment`), or
+    /// paths relative to the flight-model file.
+    pub plugins: Vec<String>,
+    /// Earth constants, stated explicitly by every flight model.
+    pub earth: EarthConstants,
+    /// Integrator settings.
+    pub integrator: IntegratorConfig,
+    /// Time at the start of the flight, s.
+    #[serde(default)]
+    pub start_time: f64,
+    /// Models of a single-body flight (use `bodies` for several).
+    #[serde(default)]
+    pub models: IndexMap<String, ModelSpec>,
+    /// Explicit connections of a single-body flight: `"reader.port": "writer.port"`.
+    #[serde(default)]
+    pub connect: IndexMap<String, String>,
+    /// Phases of a single-body flight.
+    #[serde(default)]
+    pub phases: Vec<PhaseSpec>,
+    /// The bodies of a multi-body flight, each with its models, connections and phases.
+    #[serde(default)]
+    pub bodies: IndexMap<String, BodySpec>,
+    /// What to write.
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+/// Earth constants (WGS-84 for instance); no defaults, so every flight model says which set
+/// it flies.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EarthConstants {
+    /// Equatorial radius a, m.
+    pub semi_major_axis: f64,
+    /// Flattening f (0 for a sphere).
+    pub flattening: f64,
+    /// Gravitational parameter GM, m^3/s^2.
+    pub gm: f64,
+    /// Second zonal harmonic J2 (0 for a homogeneous sphere).
+    pub j2: f64,
+    /// Rotation rate Omega about the ECEF z axis, rad/s (0 for a non-rotating Earth).
+    pub rotation_rate: f64,
+}
+
+/// Integration method.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Adaptive Dormand-Prince 5(4) with dense output.
+    Dopri5,
+    /// Classic fixed-step fourth-order Runge-Kutta.
+    Rk4,
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorConfig {
+    /// Method.
+    pub method: Method,
+    /// Relative tolerance (dopri5).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerances per state (`"motion.position": 1e-6`), in the state's unit;
+    /// overrides the model's declared default.
+    #[serde(default)]
+    pub atol: IndexMap<String, f64>,
+    /// Initial step, s (default: chosen by the integrator).
+    #[serde(default)]
+    pub h_init: Option<f64>,
+    /// Smallest step, s; an error below it (default 1e-12 s).
+    #[serde(default)]
+    pub h_min: Option<f64>,
+    /// Largest step, s (default: unlimited).
+    #[serde(default)]
+    pub h_max: Option<f64>,
+    /// Fixed step of rk4, s.
+    #[serde(default)]
+    pub step: Option<f64>,
+    /// Most steps per phase (default 10 000 000).
+    #[serde(default)]
+    pub max_steps: Option<u64>,
+}
+
+/// One model instance.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Model kind (`us76`).
+    pub kind: String,
+    /// Library providing the kind, when several loaded libraries do.
+    #[serde(default)]
+    pub library: Option<String>,
+    /// Parameters of the kind.
+    #[serde(default = "empty_object")]
+    pub params: serde_json::Value,
+}
+
+fn empty_object() -> serde_json::Value {
+    serde_json::Value::Object(serde_json::Map::new())
+}
+
+/// One body of a multi-body flight.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Its models.
+    pub models: IndexMap<String, ModelSpec>,
+    /// Its explicit connections.
+    #[serde(default)]
+    pub connect: IndexMap<String, String>,
+    /// Its phases.
+    pub phases: Vec<PhaseSpec>,
+}
+
+/// Which models a phase enables.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PhaseModels {
+    /// `"all"`.
+    All(String),
+    /// A list of instance names.
+    List(Vec<String>),
+}
+
+/// A phase: a set of enabled models, ended by a condition.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    /// Phase name.
+    pub name: String,
+    /// Enabled models (default: all).
+    #[serde(default)]
+    pub models: Option<PhaseModels>,
+    /// What ends the phase.
+    pub until: Condition,
+    /// Largest step in this phase, s (overrides the integrator's).
+    #[serde(default)]
+    pub h_max: Option<f64>,
+}
+
+/// Direction of a crossing.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum CrossingDirection {
+    /// Rising through the value.
+    Up,
+    /// Falling through the value.
+    Down,
+    /// Either.
+    Either,
+}
+
+/// A phase-ending condition.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged, deny_unknown_fields)]
+pub enum Condition {
+    /// At a known time, s (the paper's sequence of events).
+    Time {
+        /// Simulation time, s.
+        time: f64,
+    },
+    /// When `variable` (element `index`, default 0) crosses `crosses` in `direction`.
+    Crossing {
+        /// Global variable name (`out.altitude`).
+        variable: String,
+        /// Element of a vector variable.
+        #[serde(default)]
+        index: usize,
+        /// Threshold, in the variable's unit.
+        crosses: f64,
+        /// Direction.
+        direction: CrossingDirection,
+    },
+    /// When a model's event indicator fires (`rail.exit`).
+    Event {
+        /// Event indicator name `<instance>.<port>`.
+        event: String,
+    },
+}
+
+/// How CSV columns are named.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ColumnNames {
+    /// `instance.port [unit]` (default).
+    #[default]
+    Qualified,
+    /// The bare port name (`altitudeMsl_ft`), for comparison with files that use those names.
+    Port,
+}
+
+/// What to write.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Interval of the CSV time history, s; rows are also written at every event.
+    #[serde(default = "default_interval")]
+    pub interval: f64,
+    /// Variables to write: names or patterns with `*` (default: everything).
+    #[serde(default = "all_variables")]
+    pub variables: Vec<String>,
+    /// Column naming.
+    #[serde(default)]
+    pub column_names: ColumnNames,
+}
+
+fn default_interval() -> f64 {
+    0.1
+}
+
+fn all_variables() -> Vec<String> {
+    vec!["*".to_string()]
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        OutputConfig {
+            interval: default_interval(),
+            variables: all_variables(),
+            column_names: ColumnNames::default(),
+        }
+    }
+}
+
+/// A flight model read from a file, with the file's path.
+#[derive(Debug, Clone)]
+pub struct LoadedFlightModel {
+    /// The file.
+    pub path: PathBuf,
+    /// Its content.
+    pub model: FlightModel,
+}
+
+impl LoadedFlightModel {
+    /// The bodies of the flight, in order: the top-level single body (named `vehicle`) or the
+    /// `bodies` map.
+    pub fn bodies(&self) -> Vec<(String, BodySpec)> {
+        let m = &self.model;
+        if m.bodies.is_empty() {
+            vec![(
+                "vehicle".to_string(),
+                BodySpec {
+                    models: m.models.clone(),
+                    connect: m.connect.clone(),
+                    phases: m.phases.clone(),
+                },
+            )]
+        } else {
+            m.bodies
+                .iter()
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect()
+        }
+    }
+}
+
+/// Read and check a flight-model file.
+pub fn load(path: &Path) -> Result<LoadedFlightModel, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse(path, &text)
+}
+
+/// Parse and check flight-model text (`path` names it in errors).
+pub fn parse(path: &Path, text: &str) -> Result<LoadedFlightModel, ConfigError> {
+    let model: FlightModel = serde_json::from_str(text).map_err(|e| ConfigError::Json {
+        path: path.to_path_buf(),
+        line: e.line(),
+        column: e.column(),
+        message: strip_position(&e.to_string()),
+    })?;
+    let loaded = LoadedFlightModel {
+        path: path.to_path_buf(),
+        model,
+    };
+    check(&loaded)?;
+    Ok(loaded)
+}
+
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}
+
+fn invalid(path: &Path, what: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid {
+        path: path.to_path_buf(),
+        message: what.into(),
+    }
+}
+
+fn check(loaded: &LoadedFlightModel) -> Result<(), ConfigError> {
+    let path = &loaded.path;
+    let m = &loaded.model;
+    let e = &m.earth;
+    let positive = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(invalid(
+                path,
+                format!("earth.{name} must be positive, got {v}"),
+            ))
+        }
+    };
+    positive("semi_major_axis", e.semi_major_axis)?;
+    positive("gm", e.gm)?;
+    if !(e.flattening.is_finite() && (0.0..0.5).contains(&e.flattening)) {
+        return Err(invalid(
+            path,
+            format!("earth.flattening must be in [0, 0.5), got {}", e.flattening),
+        ));
+    }
+    if !(e.j2.is_finite() && e.rotation_rate.is_finite()) {
+        return Err(invalid(
+            path,
+            "earth.j2 and earth.rotation_rate must be finite",
+        ));
+    }
+    let single = !m.models.is_empty() || !m.phases.is_empty() || !m.connect.is_empty();
+    if single && !m.bodies.is_empty() {
+        return Err(invalid(
+            path,
+            "give either top-level `models`/`phases`/`connect` or `bodies`, not both",
+        ));
+    }
+    for (body, spec) in loaded.bodies() {
+        if spec.models.is_empty() {
+            return Err(invalid(path, format!("body `{body}` has no models")));
+        }
+        if spec.phases.is_empty() {
+            return Err(invalid(path, format!("body `{body}` has no phases")));
+        }
+        for name in spec.models.keys() {
+            if name == "sim" || name == "sum" || name.contains('.') || name.is_empty() {
+                return Err(invalid(
+                    path,
+                    format!(
+                        "model name `{name}` in body `{body}`: names must be non-empty, \
+                         without dots, and not `sim` or `sum` (reserved)"
+                    ),
+                ));
+            }
+        }
+        for p in &spec.phases {
+            if let Some(PhaseModels::All(s)) = &p.models {
+                if s != "all" {
+                    return Err(invalid(
+                        path,
+                        format!(
+                            "phase `{}`: models must be \"all\" or a list, got \"{s}\"",
+                            p.name
+                        ),
+                    ));
+                }
+            }
+            if let Condition::Time { time } = p.until {
+                if !time.is_finite() {
+                    return Err(invalid(
+                        path,
+                        format!("phase `{}`: time must be finite", p.name),
+                    ));
+                }
+            }
+            if let Some(h) = p.h_max {
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(invalid(
+                        path,
+                        format!("phase `{}`: h_max must be positive", p.name),
+                    ));
+                }
+            }
+        }
+    }
+    let i = &m.integrator;
+    let pos_opt = |name: &str, v: Option<f64>| match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(invalid(
+            path,
+            format!("integrator.{name} must be positive, got {x}"),
+        )),
+        _ => Ok(()),
+    };
+    pos_opt("rtol", i.rtol)?;
+    pos_opt("h_init", i.h_init)?;
+    pos_opt("h_min", i.h_min)?;
+    pos_opt("h_max", i.h_max)?;
+    pos_opt("step", i.step)?;
+    match i.method {
+        Method::Dopri5 if i.rtol.is_none() => {
+            return Err(invalid(path, "integrator.rtol is required for dopri5"))
+        }
+        Method::Rk4 if i.step.is_none() => {
+            return Err(invalid(path, "integrator.step is required for rk4"))
+        }
+        _ => {}
+    }
+    for (k, v) in &i.atol {
+        if !(v.is_finite() && *v > 0.0) {
+            return Err(invalid(
+                path,
+                format!("integrator.atol.{k} must be positive, got {v}"),
+            ));
+        }
+    }
+    if !(m.output.interval.is_finite() && m.output.interval > 0.0) {
+        return Err(invalid(
+            path,
+            format!(
+                "output.interval must be positive, got {}",
+                m.output.interval
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"{
+        "name": "t", "plugins": [],
+        "earth": {"semi_major_axis": 6378137.0, "flattening": 0.0, "gm": 3.986e14, "j2": 0.0, "rotation_rate": 0.0},
+        "integrator": {"method": "dopri5", "rtol": 1e-9},
+        "models": {"a": {"kind": "k"}},
+        "phases": [{"name": "p", "until": {"time": 1.0}}]
+    }"#;
+
+    #[test]
+    fn minimal_model_parses_with_defaults() {
+        let m = parse(Path::new("t.json"), MINIMAL).unwrap();
+        assert_eq!(m.bodies().len(), 1);
+        assert_eq!(m.model.output.interval, 0.1);
+    }
+
+    #[test]
+    fn malformed_json_names_file_line_and_column() {
+        let err = parse(Path::new("bad.json"), "{\n  \"name\": \"x\",\n  oops\n}").unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("bad.json:3:3"), "{text}");
+    }
+
+    #[test]
+    fn unknown_field_is_an_error() {
+        let text = MINIMAL.replace("\"plugins\"", "\"plugns\": [], \"plugins\"");
+        let err = parse(Path::new("t.json"), &text).unwrap_err().to_string();
+        assert!(err.contains("unknown field `plugns`"), "{err}");
+    }
+
+    #[test]
+    fn reserved_model_name_is_an_error() {
+        let text = MINIMAL.replace("{\"a\":", "{\"sim\":");
+        let err = parse(Path::new("t.json"), &text).unwrap_err().to_string();
+        assert!(err.contains("reserved"), "{err}");
+    }
+}

@@ -1,0 +1,266 @@
+//! Evaluation of a wired body: gather inputs, call the models in the phase's order, sum the
+//! accumulators, check every value for finiteness. This is the inner loop of the simulation:
+//! it does not allocate.
+
+use rts_plugin_api::{Buffers, ErrorKind};
+
+use crate::error::RunError;
+use crate::integrator::{OdeSystem, RhsError};
+use crate::wiring::{Body, Node, SLOT_PHASE, SLOT_TIME};
+
+/// A body with its store, ready to evaluate.
+pub struct Evaluator {
+    /// The wired body.
+    pub body: Body,
+    /// The store: every variable's current value.
+    pub store: Vec<f64>,
+    inputs: Vec<Vec<f64>>,
+    /// Index of the current phase.
+    pub phase: usize,
+    /// Store index -> human-readable element name (`motion.velocity_rel_body[2]`).
+    pub slot_names: Vec<String>,
+    /// Number of evaluations so far.
+    pub evaluations: u64,
+    initialised: Vec<bool>,
+}
+
+impl Evaluator {
+    /// Prepare `body` for evaluation.
+    pub fn new(body: Body) -> Self {
+        let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
+        let mut slot_names = vec![String::new(); body.store_len];
+        for v in &body.variables {
+            for k in 0..v.size {
+                slot_names[v.slot + k] = if v.size == 1 {
+                    v.name.clone()
+                } else {
+                    format!("{}[{k}]", v.name)
+                };
+            }
+        }
+        let n = body.layouts.len();
+        Evaluator {
+            store: body.initial_store.clone(),
+            body,
+            inputs,
+            phase: 0,
+            slot_names,
+            evaluations: 0,
+            initialised: vec![false; n],
+        }
+    }
+
+    /// The integrator state vector as currently held in the store.
+    pub fn states_from_store(&self, y: &mut [f64]) {
+        for l in &self.body.layouts {
+            y[l.y_offset..l.y_offset + l.n_states]
+                .copy_from_slice(&self.store[l.state_slot..l.state_slot + l.n_states]);
+        }
+    }
+
+    fn states_to_store(&mut self, y: &[f64]) {
+        for l in &self.body.layouts {
+            self.store[l.state_slot..l.state_slot + l.n_states]
+                .copy_from_slice(&y[l.y_offset..l.y_offset + l.n_states]);
+        }
+    }
+
+    /// The name of integrator state element `k`.
+    pub fn state_name(&self, k: usize) -> String {
+        for l in &self.body.layouts {
+            if k >= l.y_offset && k < l.y_offset + l.n_states {
+                return self.slot_names[l.state_slot + (k - l.y_offset)].clone();
+            }
+        }
+        format!("state {k}")
+    }
+
+    /// Evaluate the models of the current phase at (t, y), writing the state derivatives into
+    /// `dydt` (zero for disabled models).
+    pub fn evaluate(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RunError> {
+        self.states_to_store(y);
+        self.run_order(t, dydt, false)
+    }
+
+    /// Evaluate at the store's current states, first calling `initialise` on every enabled
+    /// model that has not been initialised yet (in call order, so that its inputs are computed),
+    /// then return the (possibly changed) states in `y`.
+    pub fn initialise(&mut self, t: f64, y: &mut [f64], dydt: &mut [f64]) -> Result<(), RunError> {
+        self.run_order(t, dydt, true)?;
+        self.states_from_store(y);
+        self.evaluate(t, y, dydt)
+    }
+
+    fn run_order(&mut self, t: f64, dydt: &mut [f64], initialise: bool) -> Result<(), RunError> {
+        self.evaluations += 1;
+        self.store[SLOT_TIME] = t;
+        self.store[SLOT_PHASE] = self.phase as f64;
+        dydt.fill(0.0);
+        let plan = &self.body.phases[self.phase];
+        for &node in &plan.order {
+            match node {
+                Node::Sum(a) => {
+                    let acc = &self.body.accumulators[a];
+                    for e in 0..acc.size {
+                        let mut s = 0.0;
+                        for &c in &plan.sums[a] {
+                            s += self.store[c + e];
+                        }
+                        self.store[acc.slot + e] = s;
+                    }
+                }
+                Node::Call(i, stage) => {
+                    let l = &self.body.layouts[i];
+                    let buf = &mut self.inputs[i];
+                    for (dst, &src) in buf.iter_mut().zip(&plan.gather[i]) {
+                        *dst = self.store[src as usize];
+                    }
+                    let block = l.state_slot..l.output_slot + l.n_outputs;
+                    let deriv = l.y_offset..l.y_offset + l.n_states;
+                    let model_error = |call, error| RunError::Model {
+                        body: self.body.name.clone(),
+                        instance: l.name.clone(),
+                        call,
+                        time: t,
+                        error,
+                    };
+                    if stage == 0 && initialise && !self.initialised[i] {
+                        self.initialised[i] = true;
+                        let (states, outputs) = self.store[block.clone()].split_at_mut(l.n_states);
+                        self.body.instances[i]
+                            .initialise(Buffers {
+                                time: t,
+                                stage,
+                                inputs: buf,
+                                states,
+                                outputs,
+                                derivatives: &mut dydt[deriv.clone()],
+                            })
+                            .map_err(|e| model_error("initialise", e))?;
+                    }
+                    let (states, outputs) = self.store[block].split_at_mut(l.n_states);
+                    self.body.instances[i]
+                        .derivatives(Buffers {
+                            time: t,
+                            stage,
+                            inputs: buf,
+                            states,
+                            outputs,
+                            derivatives: &mut dydt[deriv],
+                        })
+                        .map_err(|e| model_error("derivatives", e))?;
+                }
+            }
+        }
+        self.check_finite(t, dydt)
+    }
+
+    fn check_finite(&self, t: f64, dydt: &[f64]) -> Result<(), RunError> {
+        let plan = &self.body.phases[self.phase];
+        for (i, l) in self.body.layouts.iter().enumerate() {
+            if !plan.enabled[i] {
+                continue;
+            }
+            let outputs = l.output_slot..l.output_slot + l.n_outputs;
+            for s in outputs {
+                if !self.store[s].is_finite() {
+                    return Err(self.non_finite(&self.slot_names[s], self.store[s], t, ""));
+                }
+            }
+            for k in 0..l.n_states {
+                let d = dydt[l.y_offset + k];
+                if !d.is_finite() {
+                    let name = &self.slot_names[l.state_slot + k];
+                    return Err(self.non_finite(name, d, t, " (its time derivative)"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn non_finite(&self, name: &str, value: f64, t: f64, context: &str) -> RunError {
+        RunError::NonFinite {
+            body: self.body.name.clone(),
+            variable: name.to_string(),
+            value,
+            time: t,
+            context: context.to_string(),
+        }
+    }
+
+    /// Call `step_accepted` on every enabled model at the store's current values.
+    pub fn step_accepted(&mut self, t: f64, dydt: &mut [f64]) -> Result<(), RunError> {
+        self.for_each_enabled(t, dydt, "step_accepted", |inst, b| inst.step_accepted(b))
+    }
+
+    /// Call `on_event` on every enabled model.
+    pub fn on_event(&mut self, t: f64, event: &str, dydt: &mut [f64]) -> Result<(), RunError> {
+        self.for_each_enabled(t, dydt, "on_event", |inst, b| inst.on_event(event, b))
+    }
+
+    fn for_each_enabled(
+        &mut self,
+        t: f64,
+        dydt: &mut [f64],
+        call: &'static str,
+        mut f: impl FnMut(
+            &mut Box<dyn rts_plugin_api::instance::Instance>,
+            Buffers<'_>,
+        ) -> Result<(), rts_plugin_api::ModelError>,
+    ) -> Result<(), RunError> {
+        let plan = &self.body.phases[self.phase];
+        for i in 0..self.body.layouts.len() {
+            if !plan.enabled[i] {
+                continue;
+            }
+            let l = &self.body.layouts[i];
+            let buf = &mut self.inputs[i];
+            for (dst, &src) in buf.iter_mut().zip(&plan.gather[i]) {
+                *dst = self.store[src as usize];
+            }
+            let (states, outputs) =
+                self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
+            let r = f(
+                &mut self.body.instances[i],
+                Buffers {
+                    time: t,
+                    stage: 0,
+                    inputs: buf,
+                    states,
+                    outputs,
+                    derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
+                },
+            );
+            if let Err(error) = r {
+                return Err(RunError::Model {
+                    body: self.body.name.clone(),
+                    instance: l.name.clone(),
+                    call,
+                    time: t,
+                    error,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The evaluator seen by the integrator.
+pub struct System<'a> {
+    /// The evaluator.
+    pub evaluator: &'a mut Evaluator,
+}
+
+impl OdeSystem for System<'_> {
+    type Error = RunError;
+
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError<RunError>> {
+        self.evaluator.evaluate(t, y, dydt).map_err(|e| match &e {
+            RunError::NonFinite { .. } => RhsError::NonFinite(e),
+            RunError::Model { error, .. } if error.kind == ErrorKind::Domain => {
+                RhsError::NonFinite(e)
+            }
+            _ => RhsError::Fatal(e),
+        })
+    }
+}

@@ -1,0 +1,12 @@
+//! The rts host: reads a flight-model JSON, loads the plugin libraries it names, wires every
+//! model's ports to slots of one flat store, and integrates the flight phase by phase.
+
+pub mod config;
+pub mod engine;
+pub mod error;
+pub mod integrator;
+pub mod loader;
+pub mod output;
+pub mod report;
+pub mod run;
+pub mod wiring;

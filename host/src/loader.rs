@@ -1,0 +1,303 @@
+//! Finding plugin libraries on the plugin path, loading them, and creating model instances
+//! from them (or from libraries linked statically into the binary).
+
+use std::ffi::OsString;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use rts_plugin_api::ffi::DynLibrary;
+use rts_plugin_api::info::LibraryInfo;
+use rts_plugin_api::instance::{Instance, StaticInstance};
+use rts_plugin_api::{CreateContext, Library, LogSink, Logger};
+use sha2::{Digest, Sha256};
+
+use crate::config::ModelSpec;
+use crate::error::{did_you_mean, PluginError, WiringProblem};
+
+/// The folders searched for plugin libraries, in order.
+#[derive(Debug, Clone, Default)]
+pub struct PluginPath {
+    /// The folders.
+    pub dirs: Vec<PathBuf>,
+}
+
+impl PluginPath {
+    /// `--plugin-dir` folders first, then those of `RTS_PLUGIN_PATH` (the platform's path-list
+    /// syntax), then the folder of the running executable.
+    pub fn new(cli_dirs: &[PathBuf], env: Option<OsString>) -> Self {
+        let mut dirs: Vec<PathBuf> = cli_dirs.to_vec();
+        if let Some(list) = env {
+            dirs.extend(std::env::split_paths(&list).filter(|p| !p.as_os_str().is_empty()));
+        }
+        if let Some(dir) = std::env::current_exe()
+            .ok()
+            .and_then(|p| p.parent().map(Path::to_path_buf))
+        {
+            dirs.push(dir);
+        }
+        PluginPath { dirs }
+    }
+
+    /// From the command line and the process environment.
+    pub fn from_env(cli_dirs: &[PathBuf]) -> Self {
+        Self::new(cli_dirs, std::env::var_os("RTS_PLUGIN_PATH"))
+    }
+
+    /// The file of library `name`: a path (relative to `base_dir`) when it contains a
+    /// separator or ends in the platform's library suffix, else `lib<name>.so` (or the
+    /// platform's equivalent) in the first folder that has it.
+    pub fn find(&self, name: &str, base_dir: &Path) -> Result<PathBuf, PluginError> {
+        let is_path = name.contains('/')
+            || name.contains(std::path::MAIN_SEPARATOR)
+            || name.ends_with(std::env::consts::DLL_SUFFIX);
+        if is_path {
+            let p = base_dir.join(name);
+            return if p.is_file() {
+                Ok(p)
+            } else {
+                Err(PluginError::NotFound {
+                    name: name.to_string(),
+                    file: p.display().to_string(),
+                    searched: base_dir.display().to_string(),
+                })
+            };
+        }
+        let file = library_file_name(name);
+        for dir in &self.dirs {
+            let p = dir.join(&file);
+            if p.is_file() {
+                return Ok(p);
+            }
+        }
+        Err(PluginError::NotFound {
+            name: name.to_string(),
+            file,
+            searched: self
+                .dirs
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+    }
+
+    /// Every file on the path that looks like a dynamic library, in path order.
+    pub fn candidates(&self) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        for dir in &self.dirs {
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                continue;
+            };
+            let mut files: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.is_file()
+                        && p.file_name().is_some_and(|n| {
+                            let n = n.to_string_lossy();
+                            n.starts_with(std::env::consts::DLL_PREFIX)
+                                && n.ends_with(std::env::consts::DLL_SUFFIX)
+                        })
+                })
+                .collect();
+            files.sort();
+            out.extend(files);
+        }
+        out
+    }
+}
+
+/// `lib<name>.so`, `<name>.dll` or `lib<name>.dylib`.
+pub fn library_file_name(name: &str) -> String {
+    format!(
+        "{}{}{}",
+        std::env::consts::DLL_PREFIX,
+        name,
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+enum Source {
+    Dynamic(DynLibrary),
+    Static(&'static Library),
+}
+
+/// A library ready to create instances.
+pub struct LoadedLibrary {
+    source: Source,
+    info: LibraryInfo,
+    path: Option<PathBuf>,
+    sha256: Option<String>,
+}
+
+impl LoadedLibrary {
+    /// Its self-description.
+    pub fn info(&self) -> &LibraryInfo {
+        &self.info
+    }
+
+    /// The file it came from (none when linked statically).
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// SHA-256 of the file, hex.
+    pub fn sha256(&self) -> Option<&str> {
+        self.sha256.as_deref()
+    }
+
+    /// Load a plugin library file.
+    pub fn load(path: &Path) -> Result<Self, PluginError> {
+        let lib = DynLibrary::load(path)?;
+        Ok(LoadedLibrary {
+            info: lib.info().clone(),
+            path: Some(path.to_path_buf()),
+            sha256: file_sha256(path),
+            source: Source::Dynamic(lib),
+        })
+    }
+
+    /// Use a library linked into this binary.
+    pub fn linked(library: &'static Library) -> Self {
+        LoadedLibrary {
+            info: LibraryInfo::of(library, cfg!(panic = "unwind")),
+            path: None,
+            sha256: None,
+            source: Source::Static(library),
+        }
+    }
+
+    /// Create an instance of `kind`.
+    pub fn create(
+        &self,
+        kind: &str,
+        instance: &str,
+        body: &str,
+        params: &serde_json::Value,
+        log: LogSink,
+    ) -> Result<Box<dyn Instance>, rts_plugin_api::ModelError> {
+        match &self.source {
+            Source::Dynamic(lib) => Ok(Box::new(lib.create(kind, instance, body, params, log)?)),
+            Source::Static(lib) => {
+                let ctx = CreateContext {
+                    kind,
+                    instance,
+                    body,
+                    params,
+                    logger: Logger::new(instance, log),
+                };
+                Ok(Box::new(StaticInstance::create(lib, &ctx)?))
+            }
+        }
+    }
+}
+
+fn file_sha256(path: &Path) -> Option<String> {
+    let mut f = std::fs::File::open(path).ok()?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = f.read(&mut buf).ok()?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    Some(
+        hasher
+            .finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect(),
+    )
+}
+
+/// The libraries of a flight model.
+#[derive(Default)]
+pub struct Registry {
+    libraries: Vec<LoadedLibrary>,
+}
+
+impl Registry {
+    /// An empty registry.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Load every library named, from the plugin path (or relative to `base_dir`).
+    pub fn load(names: &[String], path: &PluginPath, base_dir: &Path) -> Result<Self, PluginError> {
+        let mut reg = Registry::new();
+        for name in names {
+            let file = path.find(name, base_dir)?;
+            reg.libraries.push(LoadedLibrary::load(&file)?);
+        }
+        Ok(reg)
+    }
+
+    /// Add a library.
+    pub fn push(&mut self, library: LoadedLibrary) {
+        self.libraries.push(library);
+    }
+
+    /// The libraries, in load order.
+    pub fn libraries(&self) -> &[LoadedLibrary] {
+        &self.libraries
+    }
+
+    /// Create the instance described by `spec`.
+    pub fn create(
+        &self,
+        spec: &ModelSpec,
+        instance: &str,
+        body: &str,
+        log: LogSink,
+    ) -> Result<Box<dyn Instance>, WiringProblem> {
+        let providers: Vec<&LoadedLibrary> = self
+            .libraries
+            .iter()
+            .filter(|l| spec.library.as_ref().is_none_or(|n| *n == l.info.library))
+            .filter(|l| l.info.kinds.iter().any(|k| k.name == spec.kind))
+            .collect();
+        let lib = match providers.as_slice() {
+            [one] => *one,
+            [] => {
+                let kinds: Vec<&str> = self
+                    .libraries
+                    .iter()
+                    .flat_map(|l| l.info.kinds.iter().map(|k| k.name.as_str()))
+                    .collect();
+                let libs: Vec<&str> = self
+                    .libraries
+                    .iter()
+                    .map(|l| l.info.library.as_str())
+                    .collect();
+                let mut hint = did_you_mean(&spec.kind, kinds);
+                hint.push_str(&format!(" in libraries [{}]", libs.join(", ")));
+                if let Some(l) = &spec.library {
+                    hint.push_str(&format!(" (restricted to library `{l}`)"));
+                }
+                return Err(WiringProblem::UnknownKind {
+                    instance: instance.to_string(),
+                    kind: spec.kind.clone(),
+                    hint,
+                });
+            }
+            many => {
+                return Err(WiringProblem::AmbiguousKind {
+                    instance: instance.to_string(),
+                    kind: spec.kind.clone(),
+                    libraries: many
+                        .iter()
+                        .map(|l| l.info.library.clone())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+            }
+        };
+        lib.create(&spec.kind, instance, body, &spec.params, log)
+            .map_err(|error| WiringProblem::Create {
+                instance: instance.to_string(),
+                kind: spec.kind.clone(),
+                error,
+            })
+    }
+}

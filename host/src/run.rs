@@ -1,0 +1,661 @@
+//! Running a flight: load, wire, integrate every body through its phases, write the outputs.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use rts_plugin_api::LogSink;
+use serde::Serialize;
+
+use crate::config::{CrossingDirection, LoadedFlightModel, Method};
+use crate::engine::{Evaluator, System};
+use crate::error::{HostError, RunError, WiringError, WiringProblem};
+use crate::integrator::{
+    locate_crossing, Dopri5, IntegratorError, Rk4, Stats, StepLimits, Stepper, Tolerances,
+};
+use crate::loader::Registry;
+use crate::output::{select_columns, Columns, CsvSink, Extrema, Extremum};
+use crate::wiring::{wire, Body, Created, EndCondition};
+
+/// A flight model with its libraries loaded and every body wired.
+pub struct Prepared {
+    /// The flight model.
+    pub flight: LoadedFlightModel,
+    /// Its libraries.
+    pub registry: Registry,
+    /// Wired bodies with their output columns.
+    pub bodies: Vec<(Body, Columns)>,
+}
+
+/// A log sink printing `[body/instance] message` to standard error.
+pub fn stderr_log(body: &str) -> LogSink {
+    let body = body.to_string();
+    Arc::new(move |level, instance, message| {
+        eprintln!("[{level:?}] {body}/{instance}: {message}");
+    })
+}
+
+/// Create every instance and wire every body, reporting all problems together.
+pub fn prepare(flight: LoadedFlightModel, registry: Registry) -> Result<Prepared, WiringError> {
+    let mut problems: Vec<WiringProblem> = Vec::new();
+    let mut bodies = Vec::new();
+    for (body_name, spec) in flight.bodies() {
+        let mut created = Vec::new();
+        for (name, mspec) in &spec.models {
+            match registry.create(mspec, name, &body_name, stderr_log(&body_name)) {
+                Ok(instance) => created.push(Created {
+                    name: name.clone(),
+                    kind: mspec.kind.clone(),
+                    instance,
+                }),
+                Err(p) => problems.push(p),
+            }
+        }
+        if !problems.is_empty() {
+            continue;
+        }
+        match wire(
+            &body_name,
+            created,
+            &spec,
+            &flight.model.earth,
+            &flight.model.integrator.atol,
+        ) {
+            Ok(body) => {
+                let out = &flight.model.output;
+                match select_columns(&body, &out.variables, out.column_names) {
+                    Ok(cols) => bodies.push((body, cols)),
+                    Err(mut p) => problems.append(&mut p),
+                }
+            }
+            Err(mut p) => problems.append(&mut p),
+        }
+    }
+    if problems.is_empty() {
+        Ok(Prepared {
+            flight,
+            registry,
+            bodies,
+        })
+    } else {
+        Err(WiringError {
+            path: flight.path.clone(),
+            problems,
+        })
+    }
+}
+
+/// An event that ended a phase.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventRecord {
+    /// `phase:<name>` ended by its condition.
+    pub name: String,
+    /// The phase it ended.
+    pub phase: String,
+    /// What it was (`time 30`, `out.altitude_m crosses 1000 down`).
+    pub condition: String,
+    /// Simulation time, s.
+    pub time: f64,
+    /// States at the event: name -> values.
+    pub states: indexmap::IndexMap<String, Vec<f64>>,
+}
+
+/// How one body's flight went.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodyReport {
+    /// Body name.
+    pub body: String,
+    /// `completed` or `failed`.
+    pub status: String,
+    /// The error of a failed run.
+    pub error: Option<String>,
+    /// Events, in order.
+    pub events: Vec<EventRecord>,
+    /// Final time, s.
+    pub final_time: f64,
+    /// States at the final time.
+    pub final_states: indexmap::IndexMap<String, Vec<f64>>,
+    /// Extrema of every output column.
+    pub extrema: indexmap::IndexMap<String, Extremum>,
+    /// Integrator work.
+    pub stats: Stats,
+    /// Model-graph evaluations, including output and event-location evaluations.
+    pub evaluations: u64,
+    /// The CSV file.
+    pub csv: PathBuf,
+}
+
+/// The whole run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Flight-model name.
+    pub name: String,
+    /// Provenance.
+    pub provenance: serde_json::Value,
+    /// One report per body.
+    pub bodies: Vec<BodyReport>,
+}
+
+fn states_of(ev: &Evaluator) -> indexmap::IndexMap<String, Vec<f64>> {
+    ev.body
+        .variables
+        .iter()
+        .filter(|v| matches!(v.producer, crate::wiring::Producer::State(_)))
+        .map(|v| (v.name.clone(), ev.store[v.slot..v.slot + v.size].to_vec()))
+        .collect()
+}
+
+/// Provenance recorded in the summary: libraries with paths, versions and hashes, Earth
+/// constants, integrator settings, CPU.
+pub fn provenance(p: &Prepared) -> serde_json::Value {
+    let libs: Vec<serde_json::Value> = p
+        .registry
+        .libraries()
+        .iter()
+        .map(|l| {
+            serde_json::json!({
+                "library": l.info().library,
+                "version": l.info().library_version,
+                "plugin_api_version": l.info().api_version,
+                "path": l.path().map(|p| p.display().to_string()),
+                "sha256": l.sha256(),
+            })
+        })
+        .collect();
+    let i = &p.flight.model.integrator;
+    let e = &p.flight.model.earth;
+    serde_json::json!({
+        "flight_model": p.flight.path.display().to_string(),
+        "rts_version": env!("CARGO_PKG_VERSION"),
+        "plugin_api_version": rts_plugin_api::API_VERSION,
+        "libraries": libs,
+        "earth": {
+            "semi_major_axis": e.semi_major_axis, "flattening": e.flattening, "gm": e.gm,
+            "j2": e.j2, "rotation_rate": e.rotation_rate,
+        },
+        "integrator": {
+            "method": format!("{:?}", i.method).to_lowercase(), "rtol": i.rtol, "atol": i.atol,
+            "h_init": i.h_init, "h_min": i.h_min, "h_max": i.h_max, "step": i.step,
+        },
+        "cpu": cpu_model(),
+    })
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|v| v.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+/// Run every body and write `<body>.csv` and `summary.json` into `out_dir`. A failed body
+/// keeps (and flushes) what it wrote; the summary records the failure.
+pub fn run(prepared: Prepared, out_dir: &Path) -> Result<RunSummary, HostError> {
+    std::fs::create_dir_all(out_dir).map_err(|e| RunError::Output {
+        path: out_dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let provenance = provenance(&prepared);
+    let Prepared { flight, bodies, .. } = prepared;
+    let mut reports = Vec::new();
+    let mut first_error: Option<RunError> = None;
+    for (body, columns) in bodies {
+        let csv_path = out_dir.join(format!("{}.csv", body.name));
+        let (report, error) = run_body(&flight, body, &columns, &csv_path)?;
+        reports.push(report);
+        if first_error.is_none() {
+            first_error = error;
+        }
+    }
+    let summary = RunSummary {
+        name: flight.model.name.clone(),
+        provenance,
+        bodies: reports,
+    };
+    let summary_path = out_dir.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Output {
+        path: summary_path.clone(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(&summary_path, text + "\n").map_err(|e| RunError::Output {
+        path: summary_path.clone(),
+        message: e.to_string(),
+    })?;
+    match first_error {
+        Some(e) => Err(e.into()),
+        None => Ok(summary),
+    }
+}
+
+enum AnyStepper {
+    Dopri5(Dopri5),
+    Rk4(Rk4),
+}
+
+macro_rules! dispatch {
+    ($s:expr, $x:ident => $body:expr) => {
+        match $s {
+            AnyStepper::Dopri5($x) => $body,
+            AnyStepper::Rk4($x) => $body,
+        }
+    };
+}
+
+impl AnyStepper {
+    fn start(
+        &mut self,
+        sys: &mut System<'_>,
+        t: f64,
+        y: &[f64],
+    ) -> Result<(), IntegratorError<RunError>> {
+        dispatch!(self, s => s.start(sys, t, y))
+    }
+    fn step(
+        &mut self,
+        sys: &mut System<'_>,
+        t_stop: f64,
+    ) -> Result<f64, IntegratorError<RunError>> {
+        dispatch!(self, s => s.step(sys, t_stop))
+    }
+    fn t(&self) -> f64 {
+        dispatch!(self, s => s.t())
+    }
+    fn t_prev(&self) -> f64 {
+        dispatch!(self, s => s.t_prev())
+    }
+    fn y(&self) -> &[f64] {
+        dispatch!(self, s => s.y())
+    }
+    fn dense(&self, t: f64, out: &mut [f64]) {
+        dispatch!(self, s => s.dense(t, out))
+    }
+    fn stats(&self) -> Stats {
+        dispatch!(self, s => s.stats())
+    }
+}
+
+fn make_stepper(
+    flight: &LoadedFlightModel,
+    atol: &[f64],
+    h_max_phase: Option<f64>,
+) -> Result<AnyStepper, String> {
+    let i = &flight.model.integrator;
+    let n = atol.len();
+    match i.method {
+        Method::Dopri5 => {
+            let h_min = i.h_min.unwrap_or(1e-12);
+            let h_max = h_max_phase.or(i.h_max).unwrap_or(f64::INFINITY);
+            Dopri5::new(
+                n,
+                Tolerances {
+                    rtol: i.rtol.unwrap_or(1e-6),
+                    atol: atol.to_vec(),
+                },
+                StepLimits {
+                    h_init: i.h_init.map(|h| h.min(h_max)),
+                    h_min,
+                    h_max,
+                    max_steps: i.max_steps.unwrap_or(10_000_000),
+                },
+            )
+            .map(AnyStepper::Dopri5)
+        }
+        Method::Rk4 => Rk4::new(n, i.step.unwrap_or(0.01)).map(AnyStepper::Rk4),
+    }
+}
+
+fn add_stats(total: &mut Stats, s: Stats) {
+    total.steps += s.steps;
+    total.rejected += s.rejected;
+    total.non_finite += s.non_finite;
+    total.evaluations += s.evaluations;
+}
+
+struct Progress {
+    csv: CsvSink,
+    extrema: Extrema,
+    interval: f64,
+    start: f64,
+    next_row: u64,
+}
+
+impl Progress {
+    fn grid_time(&self) -> f64 {
+        self.start + self.next_row as f64 * self.interval
+    }
+
+    fn same_time(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+    }
+
+    /// Write the row of the store's current values unless one was written at that time.
+    fn row(&mut self, store: &[f64]) -> Result<(), RunError> {
+        let t = store[crate::wiring::SLOT_TIME];
+        self.extrema.update(store);
+        if self.csv.last_time().is_some_and(|l| Self::same_time(l, t)) {
+            return Ok(());
+        }
+        while self.grid_time() < t || Self::same_time(self.grid_time(), t) {
+            self.next_row += 1;
+        }
+        self.csv.row(store)
+    }
+}
+
+fn integrator_error(
+    body: &str,
+    phase: &str,
+    ev: &Evaluator,
+    e: IntegratorError<RunError>,
+) -> RunError {
+    match e {
+        IntegratorError::NonFinite { source, h, .. } => match source {
+            RunError::NonFinite {
+                body,
+                variable,
+                value,
+                time,
+                context,
+            } => RunError::NonFinite {
+                body,
+                variable,
+                value,
+                time,
+                context: format!("{context} (the step was retried down to h = {h} s)"),
+            },
+            other => other,
+        },
+        IntegratorError::Fatal { source, .. } => source,
+        IntegratorError::StepTooSmall { t, h, worst_state } => RunError::Integrator {
+            body: body.to_string(),
+            phase: phase.to_string(),
+            time: t,
+            message: format!(
+                "error test failed at the minimum step h = {h} s; the largest error is in `{}`",
+                ev.state_name(worst_state)
+            ),
+        },
+        IntegratorError::NonFiniteState { t, state } => RunError::Integrator {
+            body: body.to_string(),
+            phase: phase.to_string(),
+            time: t,
+            message: format!("state `{}` is not finite", ev.state_name(state)),
+        },
+        IntegratorError::TooManySteps { t, max_steps } => RunError::Integrator {
+            body: body.to_string(),
+            phase: phase.to_string(),
+            time: t,
+            message: format!("more than {max_steps} steps (integrator.max_steps)"),
+        },
+        IntegratorError::InvalidSettings(m) => RunError::Integrator {
+            body: body.to_string(),
+            phase: phase.to_string(),
+            time: f64::NAN,
+            message: format!("invalid integrator settings: {m}"),
+        },
+    }
+}
+
+fn condition_value(ev: &Evaluator, slot: usize, value: f64) -> f64 {
+    ev.store[slot] - value
+}
+
+fn crossed(direction: CrossingDirection, before: f64, after: f64) -> bool {
+    match direction {
+        CrossingDirection::Down => before > 0.0 && after <= 0.0,
+        CrossingDirection::Up => before < 0.0 && after >= 0.0,
+        CrossingDirection::Either => {
+            (before > 0.0 && after <= 0.0) || (before < 0.0 && after >= 0.0)
+        }
+    }
+}
+
+fn holds_at_entry(direction: CrossingDirection, g: f64) -> bool {
+    match direction {
+        CrossingDirection::Down => g <= 0.0,
+        CrossingDirection::Up => g >= 0.0,
+        CrossingDirection::Either => g == 0.0,
+    }
+}
+
+fn describe(until: &EndCondition) -> String {
+    match until {
+        EndCondition::Time(t) => format!("time {t}"),
+        EndCondition::Crossing {
+            name,
+            value,
+            direction,
+            ..
+        } => format!("{name} crosses {value} {direction:?}").to_lowercase(),
+    }
+}
+
+/// Integrate one body through all its phases. Returns its report and, for a failed run, the
+/// error (after flushing the CSV). Only output failures that prevent writing abort early.
+fn run_body(
+    flight: &LoadedFlightModel,
+    body: Body,
+    columns: &Columns,
+    csv_path: &Path,
+) -> Result<(BodyReport, Option<RunError>), HostError> {
+    let name = body.name.clone();
+    let mut ev = Evaluator::new(body);
+    let n = ev.body.n_states;
+    let mut progress = Progress {
+        csv: CsvSink::create(csv_path, columns)?,
+        extrema: Extrema::new(columns),
+        interval: flight.model.output.interval,
+        start: flight.model.start_time,
+        next_row: 0,
+    };
+    let mut y = vec![0.0; n];
+    let mut dydt = vec![0.0; n];
+    let mut events = Vec::new();
+    let mut stats = Stats::default();
+    let mut t = flight.model.start_time;
+    let result = fly(
+        flight,
+        &mut ev,
+        &mut progress,
+        &mut y,
+        &mut dydt,
+        &mut t,
+        &mut events,
+        &mut stats,
+    );
+    let flushed = progress.csv.flush();
+    let error = match (result, flushed) {
+        (Err(e), _) => Some(e),
+        (Ok(()), Err(e)) => Some(e),
+        (Ok(()), Ok(())) => None,
+    };
+    let extrema = columns.names[1..]
+        .iter()
+        .zip(&progress.extrema.values)
+        .filter_map(|(n, e)| e.map(|e| (n.clone(), e)))
+        .collect();
+    let report = BodyReport {
+        body: name,
+        status: if error.is_some() {
+            "failed"
+        } else {
+            "completed"
+        }
+        .to_string(),
+        error: error.as_ref().map(|e| e.to_string()),
+        events,
+        final_time: t,
+        final_states: states_of(&ev),
+        extrema,
+        stats,
+        evaluations: ev.evaluations,
+        csv: csv_path.to_path_buf(),
+    };
+    Ok((report, error))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fly(
+    flight: &LoadedFlightModel,
+    ev: &mut Evaluator,
+    progress: &mut Progress,
+    y: &mut [f64],
+    dydt: &mut [f64],
+    t: &mut f64,
+    events: &mut Vec<EventRecord>,
+    stats: &mut Stats,
+) -> Result<(), RunError> {
+    let body_name = ev.body.name.clone();
+    let atol = ev.body.atol.clone();
+    let mut y_event = vec![0.0; y.len()];
+    ev.states_from_store(y);
+    for k in 0..ev.body.phases.len() {
+        ev.phase = k;
+        let phase_name = ev.body.phases[k].name.clone();
+        let until = ev.body.phases[k].until.clone();
+        ev.initialise(*t, y, dydt)?;
+        progress.row(&ev.store)?;
+        let mut stepper = make_stepper(flight, &atol, ev.body.phases[k].h_max).map_err(|m| {
+            RunError::Integrator {
+                body: body_name.clone(),
+                phase: phase_name.clone(),
+                time: *t,
+                message: format!("invalid integrator settings: {m}"),
+            }
+        })?;
+        let (t_end, slot_dir) = match &until {
+            EndCondition::Time(te) => (*te, None),
+            EndCondition::Crossing {
+                slot,
+                value,
+                direction,
+                ..
+            } => (f64::INFINITY, Some((*slot, *value, *direction))),
+        };
+        let ended_at_entry = match slot_dir {
+            None => *t >= t_end,
+            Some((slot, value, dir)) => holds_at_entry(dir, condition_value(ev, slot, value)),
+        };
+        if !ended_at_entry {
+            stepper
+                .start(&mut System { evaluator: ev }, *t, y)
+                .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+            let mut g_prev = slot_dir.map(|(s, v, _)| condition_value(ev, s, v));
+            loop {
+                let t_prev = *t;
+                let t_new = stepper
+                    .step(&mut System { evaluator: ev }, t_end)
+                    .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                y.copy_from_slice(stepper.y());
+                ev.evaluate(t_new, y, dydt)?;
+                if let (Some((slot, value, dir)), Some(gp)) = (slot_dir, g_prev) {
+                    let g_new = condition_value(ev, slot, value);
+                    if crossed(dir, gp, g_new) {
+                        let t_event = locate_crossing(
+                            |tt| {
+                                stepper.dense(tt, &mut y_event);
+                                ev.evaluate(tt, &y_event, dydt)?;
+                                Ok::<f64, RunError>(condition_value(ev, slot, value))
+                            },
+                            t_prev,
+                            gp,
+                            t_new,
+                            g_new,
+                        )?;
+                        write_grid_rows(
+                            progress,
+                            &stepper,
+                            ev,
+                            &mut y_event,
+                            dydt,
+                            t_event,
+                            false,
+                        )?;
+                        stepper.dense(t_event, y);
+                        ev.evaluate(t_event, y, dydt)?;
+                        *t = t_event;
+                        break;
+                    }
+                    g_prev = Some(g_new);
+                }
+                ev.step_accepted(t_new, dydt)?;
+                ev.evaluate(t_new, y, dydt)?;
+                progress.extrema.update(&ev.store);
+                write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
+                y.copy_from_slice(stepper.y());
+                ev.evaluate(t_new, y, dydt)?;
+                *t = t_new;
+                if *t >= t_end {
+                    break;
+                }
+                let _ = stepper.t_prev();
+            }
+            add_stats(stats, stepper.stats());
+            let _ = stepper.t();
+        }
+        progress.row(&ev.store)?;
+        let event_name = format!("phase:{phase_name}");
+        events.push(EventRecord {
+            name: event_name.clone(),
+            phase: phase_name.clone(),
+            condition: describe(&until),
+            time: *t,
+            states: states_of(ev),
+        });
+        ev.on_event(*t, &event_name, dydt)?;
+        ev.states_from_store(y);
+    }
+    Ok(())
+}
+
+/// Write the grid rows in (t_prev, t_to] (or up to but not at t_to when `inclusive` is false),
+/// from the dense output, evaluating the models at each.
+fn write_grid_rows(
+    progress: &mut Progress,
+    stepper: &AnyStepper,
+    ev: &mut Evaluator,
+    y_row: &mut [f64],
+    dydt: &mut [f64],
+    t_to: f64,
+    inclusive: bool,
+) -> Result<(), RunError> {
+    loop {
+        let tg = progress.grid_time();
+        let before_end = if inclusive {
+            tg <= t_to || Progress::same_time(tg, t_to)
+        } else {
+            tg < t_to && !Progress::same_time(tg, t_to)
+        };
+        if !before_end {
+            return Ok(());
+        }
+        let tg = if Progress::same_time(tg, t_to) {
+            t_to
+        } else {
+            tg
+        };
+        stepper.dense(tg, y_row);
+        ev.evaluate(tg, y_row, dydt)?;
+        progress.row(&ev.store)?;
+        if progress.grid_time() <= tg {
+            progress.next_row += 1;
+        }
+    }
+}
+
+/// Load, wire and run a flight-model file: the library entry point behind `rts run`.
+pub fn run_file(
+    path: &Path,
+    plugin_path: &crate::loader::PluginPath,
+    out_dir: &Path,
+) -> Result<RunSummary, HostError> {
+    let flight = crate::config::load(path)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let registry = Registry::load(&flight.model.plugins, plugin_path, base)?;
+    let prepared = prepare(flight, registry)?;
+    run(prepared, out_dir)
+}

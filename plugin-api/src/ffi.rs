@@ -1,0 +1,541 @@
+//! The stable-ABI boundary: the only module that names `abi_stable`.
+//!
+//! A plugin library exports, through [`export_library!`](crate::export_library), a root module
+//! with `info()` (a JSON [`LibraryInfo`]) and `create(&CreateRequest)`, plus a plain C symbol
+//! `rts_plugin_api_version` that the host reads with `libloading` before abi_stable's layout
+//! check, so that a version mismatch is reported in one line instead of a layout dump.
+//!
+//! The per-call data ([`FfiIo`]) is a handful of slices; the declaration and the library info
+//! cross the boundary once, as JSON.
+
+#![allow(non_local_definitions)]
+
+use std::ffi::{c_char, CStr};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use abi_stable::library::{lib_header_from_path, LibraryError, RootModule};
+use abi_stable::sabi_types::VersionStrings;
+use abi_stable::std_types::{RBox, RResult, RSlice, RSliceMut, RStr, RString};
+use abi_stable::{declare_root_module_statics, package_version_strings, sabi_trait, StableAbi};
+
+use crate::decl::Declaration;
+use crate::error::{ErrorKind, ModelError};
+use crate::info::LibraryInfo;
+use crate::instance::{create_guarded, Guarded, Instance};
+use crate::io::Buffers;
+use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
+
+#[doc(hidden)]
+pub use abi_stable as __abi_stable;
+
+/// Version of the [`CreateRequest`] layout (never changes: new data goes in the JSON fields).
+pub const CREATE_REQUEST_VERSION: u32 = 1;
+
+/// The slices of one call.
+#[repr(C)]
+#[derive(StableAbi)]
+pub struct FfiIo<'a> {
+    time: f64,
+    stage: u32,
+    inputs: RSlice<'a, f64>,
+    states: RSliceMut<'a, f64>,
+    outputs: RSliceMut<'a, f64>,
+    derivatives: RSliceMut<'a, f64>,
+}
+
+impl<'a> FfiIo<'a> {
+    fn from_buffers(b: Buffers<'a>) -> Self {
+        FfiIo {
+            time: b.time,
+            stage: b.stage,
+            inputs: RSlice::from_slice(b.inputs),
+            states: RSliceMut::from_mut_slice(b.states),
+            outputs: RSliceMut::from_mut_slice(b.outputs),
+            derivatives: RSliceMut::from_mut_slice(b.derivatives),
+        }
+    }
+
+    fn into_buffers(self) -> Buffers<'a> {
+        Buffers {
+            time: self.time,
+            stage: self.stage,
+            inputs: self.inputs.as_slice(),
+            states: self.states.into_mut_slice(),
+            outputs: self.outputs.into_mut_slice(),
+            derivatives: self.derivatives.into_mut_slice(),
+        }
+    }
+}
+
+/// A [`ModelError`] on the wire.
+#[repr(C)]
+#[derive(StableAbi)]
+pub struct FfiError {
+    code: u32,
+    message: RString,
+}
+
+impl From<ModelError> for FfiError {
+    fn from(e: ModelError) -> Self {
+        FfiError {
+            code: e.kind.code(),
+            message: e.message.into(),
+        }
+    }
+}
+
+impl From<FfiError> for ModelError {
+    fn from(e: FfiError) -> Self {
+        ModelError::new(ErrorKind::from_code(e.code), e.message.into_string())
+    }
+}
+
+fn to_result(r: RResult<(), FfiError>) -> Result<(), ModelError> {
+    r.into_result().map_err(ModelError::from)
+}
+
+fn to_ffi(r: Result<(), ModelError>) -> RResult<(), FfiError> {
+    r.map_err(FfiError::from).into()
+}
+
+/// What the host asks a library to create. A plain struct passed by reference: never add
+/// fields; put new data in `parameters_json` or `extension_json`.
+#[repr(C)]
+#[derive(StableAbi)]
+pub struct CreateRequest<'a> {
+    /// [`CREATE_REQUEST_VERSION`] of the host.
+    pub request_version: u32,
+    /// rts-plugin-api version of the host.
+    pub host_api_version: RStr<'a>,
+    /// Model kind.
+    pub kind: RStr<'a>,
+    /// Instance name.
+    pub instance: RStr<'a>,
+    /// Body name.
+    pub body: RStr<'a>,
+    /// The instance's parameters as a JSON object.
+    pub parameters_json: RStr<'a>,
+    /// The host's log function: `(log_context, level, instance, message)`.
+    pub log: extern "C" fn(usize, u32, RStr<'_>, RStr<'_>),
+    /// Opaque context passed back to `log`; valid while the created instance lives.
+    pub log_context: usize,
+    /// Reserved for future use: a JSON object (`{}` today).
+    pub extension_json: RStr<'a>,
+}
+
+/// A created instance and its declaration (JSON).
+#[repr(C)]
+#[derive(StableAbi)]
+pub struct FfiCreated {
+    model: FfiModelBox,
+    declaration_json: RString,
+}
+
+/// The stable-ABI model object.
+#[sabi_trait]
+pub trait FfiModel: Send {
+    /// See `Model::initialise`.
+    fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
+    /// See `Model::derivatives`.
+    fn derivatives(&self, io: FfiIo<'_>) -> RResult<(), FfiError>;
+    /// See `Model::discrete_update`.
+    fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
+    /// See `Model::step_accepted`.
+    fn step_accepted(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
+    /// See `Model::on_event`.
+    #[sabi(last_prefix_field)]
+    fn on_event(&mut self, event: RStr<'_>, io: FfiIo<'_>) -> RResult<(), FfiError>;
+}
+
+type FfiModelBox = FfiModel_TO<'static, RBox<()>>;
+
+struct PluginModel(Guarded);
+
+impl FfiModel for PluginModel {
+    fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
+        to_ffi(self.0.initialise(io.into_buffers()))
+    }
+    fn derivatives(&self, io: FfiIo<'_>) -> RResult<(), FfiError> {
+        to_ffi(self.0.derivatives(io.into_buffers()))
+    }
+    fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
+        to_ffi(self.0.discrete_update(io.into_buffers()))
+    }
+    fn step_accepted(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
+        to_ffi(self.0.step_accepted(io.into_buffers()))
+    }
+    fn on_event(&mut self, event: RStr<'_>, io: FfiIo<'_>) -> RResult<(), FfiError> {
+        to_ffi(self.0.on_event(event.as_str(), io.into_buffers()))
+    }
+}
+
+/// The root module every plugin library exports.
+#[repr(C)]
+#[derive(StableAbi)]
+#[sabi(kind(Prefix(prefix_ref = PluginRootRef)))]
+#[sabi(missing_field(option))]
+pub struct PluginRoot {
+    /// The library's [`LibraryInfo`] as JSON.
+    pub info: extern "C" fn() -> RString,
+    /// Create a model instance.
+    #[sabi(last_prefix_field)]
+    pub create: extern "C" fn(&CreateRequest<'_>) -> RResult<FfiCreated, FfiError>,
+}
+
+impl RootModule for PluginRootRef {
+    declare_root_module_statics! {PluginRootRef}
+    const BASE_NAME: &'static str = "rts_plugin";
+    const NAME: &'static str = "rts_plugin";
+    const VERSION_STRINGS: VersionStrings = package_version_strings!();
+}
+
+/// Plugin side of `info()`; called by the code [`export_library!`](crate::export_library)
+/// generates.
+#[doc(hidden)]
+pub fn __info(library: &Library, unwinding: bool) -> RString {
+    let info = LibraryInfo::of(library, unwinding);
+    serde_json::to_string(&info)
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+        .into()
+}
+
+/// Plugin side of `create()`; called by the code [`export_library!`](crate::export_library)
+/// generates. Never panics: a panic in the model's constructor becomes an error.
+#[doc(hidden)]
+pub fn __create(library: &Library, req: &CreateRequest<'_>) -> RResult<FfiCreated, FfiError> {
+    create_plugin_model(library, req)
+        .map_err(FfiError::from)
+        .into()
+}
+
+fn create_plugin_model(
+    library: &Library,
+    req: &CreateRequest<'_>,
+) -> Result<FfiCreated, ModelError> {
+    if req.request_version != CREATE_REQUEST_VERSION {
+        return Err(ModelError::model(format!(
+            "create request version {} not understood (this library reads version {})",
+            req.request_version, CREATE_REQUEST_VERSION
+        )));
+    }
+    let params: serde_json::Value = serde_json::from_str(req.parameters_json.as_str())
+        .map_err(|e| ModelError::parameter(format!("parameters are not JSON: {e}")))?;
+    let log = req.log;
+    let context = req.log_context;
+    let sink: LogSink = Arc::new(move |level: LogLevel, instance: &str, message: &str| {
+        log(
+            context,
+            level as u32,
+            RStr::from(instance),
+            RStr::from(message),
+        );
+    });
+    let ctx = CreateContext {
+        kind: req.kind.as_str(),
+        instance: req.instance.as_str(),
+        body: req.body.as_str(),
+        params: &params,
+        logger: Logger::new(req.instance.as_str(), sink),
+    };
+    let (guarded, decl) = create_guarded(library, &ctx)?;
+    let declaration_json = serde_json::to_string(&decl)
+        .map_err(|e| ModelError::model(format!("declaration not serialisable: {e}")))?;
+    Ok(FfiCreated {
+        model: FfiModel_TO::from_value(PluginModel(guarded), abi_stable::sabi_trait::TD_Opaque),
+        declaration_json: declaration_json.into(),
+    })
+}
+
+/// Generate the exports of a plugin library (cdylib) from a [`Library`] static.
+///
+/// ```ignore
+/// rts_plugin_api::export_library!(my_models::LIBRARY);
+/// ```
+///
+/// The cdylib crate must depend on `abi_stable` (the root-module attribute names it).
+#[macro_export]
+macro_rules! export_library {
+    ($library:path) => {
+        /// The rts-plugin-api version this library was built against, NUL-terminated.
+        #[no_mangle]
+        pub extern "C" fn rts_plugin_api_version() -> *const ::std::ffi::c_char {
+            $crate::API_VERSION_C.as_ptr() as *const ::std::ffi::c_char
+        }
+
+        extern "C" fn __rts_info() -> $crate::ffi::__abi_stable::std_types::RString {
+            $crate::ffi::__info(&$library, cfg!(panic = "unwind"))
+        }
+
+        extern "C" fn __rts_create(
+            req: &$crate::ffi::CreateRequest<'_>,
+        ) -> $crate::ffi::__abi_stable::std_types::RResult<
+            $crate::ffi::FfiCreated,
+            $crate::ffi::FfiError,
+        > {
+            $crate::ffi::__create(&$library, req)
+        }
+
+        /// The abi_stable root module of this library.
+        #[$crate::ffi::__abi_stable::export_root_module]
+        pub fn __rts_root_module() -> $crate::ffi::PluginRootRef {
+            use $crate::ffi::__abi_stable::prefix_type::PrefixTypeTrait;
+            $crate::ffi::PluginRoot {
+                info: __rts_info,
+                create: __rts_create,
+            }
+            .leak_into_prefix()
+        }
+    };
+}
+
+/// Why a plugin library could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be opened as a dynamic library.
+    #[error("cannot open plugin library {path}: {message}")]
+    Open {
+        /// The library file.
+        path: PathBuf,
+        /// The loader's message.
+        message: String,
+    },
+    /// The file is a dynamic library but not an rts plugin.
+    #[error("{path} is not an rts plugin library (no `rts_plugin_api_version` symbol)")]
+    NotAPlugin {
+        /// The library file.
+        path: PathBuf,
+    },
+    /// Built against an incompatible plugin-api.
+    #[error(
+        "plugin library {path} was built against rts-plugin-api {plugin}, but this host uses \
+         {host}: rebuild the plugin against rts-plugin-api {host}"
+    )]
+    VersionMismatch {
+        /// The library file.
+        path: PathBuf,
+        /// The plugin's plugin-api version.
+        plugin: String,
+        /// The host's plugin-api version.
+        host: String,
+    },
+    /// abi_stable's checks failed (the full report is in `report`).
+    #[error("plugin library {path} failed the ABI check: {summary} (full report: {})", report.display())]
+    Abi {
+        /// The library file.
+        path: PathBuf,
+        /// First line of abi_stable's message.
+        summary: String,
+        /// File holding abi_stable's full report.
+        report: PathBuf,
+    },
+    /// Built with `panic = "abort"`: a panic would end the host and lose buffered output.
+    #[error(
+        "plugin library {path} was built with panic = \"abort\"; rebuild it with panic = \"unwind\""
+    )]
+    AbortingPanics {
+        /// The library file.
+        path: PathBuf,
+    },
+    /// `info()` did not return a valid description.
+    #[error("plugin library {path} returned an invalid info(): {message}")]
+    Info {
+        /// The library file.
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+}
+
+/// Whether two plugin-api versions are compatible: same major, and same minor while the
+/// major is 0 (semver).
+pub fn api_versions_compatible(a: &str, b: &str) -> bool {
+    let parse = |v: &str| -> Option<(u64, u64)> {
+        let mut it = v.split('.');
+        Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?))
+    };
+    match (parse(a), parse(b)) {
+        (Some((ma, na)), Some((mb, nb))) => ma == mb && (ma > 0 || na == nb),
+        _ => a == b,
+    }
+}
+
+/// Read the plugin-api version a library was built against, without abi_stable.
+pub fn read_api_version(path: &Path) -> Result<String, LoadError> {
+    // SAFETY: opening a library runs its initialisers; a file on the plugin path is trusted
+    // code by definition.
+    let lib = unsafe { libloading::Library::new(path) }.map_err(|e| LoadError::Open {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    // SAFETY: the symbol, when present, is the `extern "C" fn() -> *const c_char` that
+    // `export_library!` generates, returning a static NUL-terminated string.
+    let version = unsafe {
+        let f = lib
+            .get::<extern "C" fn() -> *const c_char>(b"rts_plugin_api_version\0")
+            .map_err(|_| LoadError::NotAPlugin {
+                path: path.to_path_buf(),
+            })?;
+        CStr::from_ptr(f()).to_string_lossy().into_owned()
+    };
+    // Libraries are never unloaded (abi_stable cannot unload them either).
+    std::mem::forget(lib);
+    Ok(version)
+}
+
+/// A loaded plugin library.
+pub struct DynLibrary {
+    path: PathBuf,
+    info: LibraryInfo,
+    root: PluginRootRef,
+}
+
+impl DynLibrary {
+    /// Load the library at `path`: check its plugin-api version, then abi_stable's version
+    /// and layout checks, then its `info()`.
+    pub fn load(path: &Path) -> Result<Self, LoadError> {
+        let plugin_version = read_api_version(path)?;
+        if !api_versions_compatible(&plugin_version, crate::API_VERSION) {
+            return Err(LoadError::VersionMismatch {
+                path: path.to_path_buf(),
+                plugin: plugin_version,
+                host: crate::API_VERSION.to_string(),
+            });
+        }
+        let root = lib_header_from_path(path)
+            .and_then(|h| h.init_root_module::<PluginRootRef>())
+            .map_err(|e| abi_error(path, e))?;
+        let json = (root.info())().into_string();
+        let info: LibraryInfo = serde_json::from_str(&json).map_err(|e| LoadError::Info {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        if !info.unwinding {
+            return Err(LoadError::AbortingPanics {
+                path: path.to_path_buf(),
+            });
+        }
+        Ok(DynLibrary {
+            path: path.to_path_buf(),
+            info,
+            root,
+        })
+    }
+
+    /// The file it was loaded from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its self-description.
+    pub fn info(&self) -> &LibraryInfo {
+        &self.info
+    }
+
+    /// Create an instance of `kind`.
+    pub fn create(
+        &self,
+        kind: &str,
+        instance: &str,
+        body: &str,
+        parameters: &serde_json::Value,
+        log: LogSink,
+    ) -> Result<DynInstance, ModelError> {
+        let params = parameters.to_string();
+        let log_box: Box<LogSink> = Box::new(log);
+        let req = CreateRequest {
+            request_version: CREATE_REQUEST_VERSION,
+            host_api_version: RStr::from(crate::API_VERSION),
+            kind: RStr::from(kind),
+            instance: RStr::from(instance),
+            body: RStr::from(body),
+            parameters_json: RStr::from(params.as_str()),
+            log: host_log,
+            log_context: &*log_box as *const LogSink as usize,
+            extension_json: RStr::from("{}"),
+        };
+        let created = (self.root.create())(&req)
+            .into_result()
+            .map_err(ModelError::from)?;
+        let declaration: Declaration = serde_json::from_str(created.declaration_json.as_str())
+            .map_err(|e| ModelError::model(format!("invalid declaration from plugin: {e}")))?;
+        Ok(DynInstance {
+            model: created.model,
+            declaration,
+            _log: log_box,
+        })
+    }
+}
+
+extern "C" fn host_log(context: usize, level: u32, instance: RStr<'_>, message: RStr<'_>) {
+    // SAFETY: `context` is the address of the `LogSink` boxed in the `DynInstance` that owns
+    // the model calling us; the box outlives the model (field order in `DynInstance`).
+    let sink = unsafe { &*(context as *const LogSink) };
+    sink(
+        LogLevel::from_code(level),
+        instance.as_str(),
+        message.as_str(),
+    );
+}
+
+fn abi_error(path: &Path, e: LibraryError) -> LoadError {
+    let full = e.to_string();
+    let summary = full.lines().next().unwrap_or("").trim().to_string();
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let report = std::env::temp_dir().join(format!("rts-abi-report-{stem}.txt"));
+    let _ = std::fs::write(&report, &full);
+    LoadError::Abi {
+        path: path.to_path_buf(),
+        summary,
+        report,
+    }
+}
+
+/// A model instance living in a plugin library.
+pub struct DynInstance {
+    // Dropped before `_log`, which it may call.
+    model: FfiModelBox,
+    declaration: Declaration,
+    _log: Box<LogSink>,
+}
+
+impl Instance for DynInstance {
+    fn declaration(&self) -> &Declaration {
+        &self.declaration
+    }
+    fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
+        to_result(self.model.initialise(FfiIo::from_buffers(b)))
+    }
+    fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
+        to_result(self.model.derivatives(FfiIo::from_buffers(b)))
+    }
+    fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
+        to_result(self.model.discrete_update(FfiIo::from_buffers(b)))
+    }
+    fn step_accepted(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
+        to_result(self.model.step_accepted(FfiIo::from_buffers(b)))
+    }
+    fn on_event(&mut self, event: &str, b: Buffers<'_>) -> Result<(), ModelError> {
+        to_result(
+            self.model
+                .on_event(RStr::from(event), FfiIo::from_buffers(b)),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn version_compatibility_follows_semver() {
+        assert!(api_versions_compatible("0.1.0", "0.1.7"));
+        assert!(!api_versions_compatible("0.1.0", "0.2.0"));
+        assert!(api_versions_compatible("1.2.0", "1.5.3"));
+        assert!(!api_versions_compatible("1.2.0", "2.0.0"));
+        assert!(!api_versions_compatible("junk", "0.1.0"));
+    }
+}

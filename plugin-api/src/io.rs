@@ -1,0 +1,169 @@
+//! The views a model gets of its own data during a call.
+//!
+//! A model sees only its gathered inputs, its states, its outputs and its state derivatives, as
+//! plain slices addressed by the handles it declared. It never sees the host's slot numbers.
+
+use crate::decl::{Input, Output, State};
+
+/// The slices of one call, shared by every view.
+pub struct Buffers<'a> {
+    /// Simulation time, s.
+    pub time: f64,
+    /// The call stage being evaluated (0 for single-stage models).
+    pub stage: u32,
+    /// Gathered input values.
+    pub inputs: &'a [f64],
+    /// The model's continuous states.
+    pub states: &'a mut [f64],
+    /// The model's outputs, contributions and event indicators.
+    pub outputs: &'a mut [f64],
+    /// Time derivatives of the states.
+    pub derivatives: &'a mut [f64],
+}
+
+/// The view passed to `derivatives`: inputs and states read-only; outputs and derivatives
+/// writable.
+pub struct Io<'a> {
+    time: f64,
+    stage: u32,
+    inputs: &'a [f64],
+    states: &'a [f64],
+    outputs: &'a mut [f64],
+    derivatives: &'a mut [f64],
+}
+
+/// The view passed to `initialise`, `discrete_update` and `on_event`: as [`Io`], and the
+/// states may be set.
+pub struct IoMut<'a> {
+    time: f64,
+    stage: u32,
+    inputs: &'a [f64],
+    states: &'a mut [f64],
+    outputs: &'a mut [f64],
+}
+
+fn range(offset: u32, size: u32) -> std::ops::Range<usize> {
+    offset as usize..(offset + size) as usize
+}
+
+fn fixed<const N: usize>(values: &[f64]) -> [f64; N] {
+    let mut out = [0.0; N];
+    let n = N.min(values.len());
+    out[..n].copy_from_slice(&values[..n]);
+    out
+}
+
+macro_rules! reading_methods {
+    () => {
+        /// Simulation time, s.
+        pub fn time(&self) -> f64 {
+            self.time
+        }
+
+        /// The call stage being evaluated.
+        pub fn stage(&self) -> u32 {
+            self.stage
+        }
+
+        /// The values of an input.
+        pub fn input(&self, h: Input) -> &[f64] {
+            &self.inputs[range(h.offset, h.size)]
+        }
+
+        /// The first value of an input (for scalars).
+        pub fn scalar(&self, h: Input) -> f64 {
+            self.inputs[h.offset as usize]
+        }
+
+        /// A 3-vector input.
+        pub fn vector3(&self, h: Input) -> [f64; 3] {
+            fixed(self.input(h))
+        }
+
+        /// A 3x3 matrix input, row-major.
+        pub fn matrix3(&self, h: Input) -> [f64; 9] {
+            fixed(self.input(h))
+        }
+
+        /// The values of a state.
+        pub fn state(&self, h: State) -> &[f64] {
+            &self.states[range(h.offset, h.size)]
+        }
+
+        /// The first value of a state (for scalars).
+        pub fn state_scalar(&self, h: State) -> f64 {
+            self.states[h.offset as usize]
+        }
+
+        /// All states of the model, in declaration order.
+        pub fn states(&self) -> &[f64] {
+            self.states
+        }
+
+        /// Write an output (or contribution, or event indicator).
+        pub fn set(&mut self, h: Output, values: &[f64]) {
+            self.outputs[range(h.offset, h.size)].copy_from_slice(values);
+        }
+
+        /// Write a scalar output.
+        pub fn set_scalar(&mut self, h: Output, value: f64) {
+            self.outputs[h.offset as usize] = value;
+        }
+
+        /// The current value of one of the model's own outputs.
+        pub fn output(&self, h: Output) -> &[f64] {
+            &self.outputs[range(h.offset, h.size)]
+        }
+    };
+}
+
+impl<'a> Io<'a> {
+    /// The view of a `derivatives` call.
+    pub fn new(b: Buffers<'a>) -> Self {
+        Io {
+            time: b.time,
+            stage: b.stage,
+            inputs: b.inputs,
+            states: b.states,
+            outputs: b.outputs,
+            derivatives: b.derivatives,
+        }
+    }
+
+    reading_methods!();
+
+    /// Write the time derivative of a state.
+    pub fn set_derivative(&mut self, h: State, values: &[f64]) {
+        self.derivatives[range(h.offset, h.size)].copy_from_slice(values);
+    }
+
+    /// Write the time derivative of a scalar state.
+    pub fn set_derivative_scalar(&mut self, h: State, value: f64) {
+        self.derivatives[h.offset as usize] = value;
+    }
+
+    /// All state derivatives of the model, in declaration order.
+    pub fn derivatives_mut(&mut self) -> &mut [f64] {
+        self.derivatives
+    }
+}
+
+impl<'a> IoMut<'a> {
+    /// The view of an `initialise`, `discrete_update` or `on_event` call.
+    pub fn new(b: Buffers<'a>) -> Self {
+        IoMut {
+            time: b.time,
+            stage: b.stage,
+            inputs: b.inputs,
+            states: b.states,
+            outputs: b.outputs,
+        }
+    }
+
+    reading_methods!();
+
+    /// Set a state (initial conditions, resets at events).
+    pub fn set_state(&mut self, h: State, values: &[f64]) {
+        self.states[range(h.offset, h.size)].copy_from_slice(values);
+    }
+}

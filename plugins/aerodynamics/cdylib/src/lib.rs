@@ -1,0 +1,1 @@
+//! The aerodynamics plugin library.

@@ -1,0 +1,1 @@
+//! rts aerodynamics models.

@@ -1,0 +1,1 @@
+//! The auxiliary plugin library.

@@ -1,0 +1,1 @@
+//! rts auxiliary models.

@@ -1,0 +1,4 @@
+//! rts dynamics models.
+
+pub mod attitude;
+pub mod euler231_eom;

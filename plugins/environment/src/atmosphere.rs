@@ -1,0 +1,185 @@
+//! The US Standard Atmosphere 1976 as a model (kind `us76`), wrapping [`crate::us76::us76`].
+//!
+//! The standard tabulates against geometric altitude above mean sea level; the model feeds it
+//! the geodetic altitude (height above the ellipsoid), as the NESC check-case simulations do.
+//! Outside the closed form's range (-1 km to 86 km) it returns a domain error, so that the host
+//! rejects the trial step (an impact overshoot below -1 km) and retries with a smaller one.
+
+use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
+
+use crate::params::Params;
+use crate::us76::us76;
+
+/// The kind `us76`.
+pub const US76: KindInfo = KindInfo {
+    name: "us76",
+    doc: "U.S. Standard Atmosphere 1976 (closed form, -1 km to 86 km) at the geodetic altitude \
+          taken as geometric altitude above mean sea level: kinetic temperature, pressure, \
+          density, speed of sound and dynamic viscosity (the last two from the molecular-scale \
+          temperature, as the standard's tables). Outside -1 km..86 km it returns a domain \
+          error (the host rejects the trial step). No parameters.",
+    params: &[],
+    example_params: "{}",
+    create: Us76Model::create,
+};
+
+/// An instance of kind `us76`.
+pub struct Us76Model {
+    altitude: Input,
+    temperature: Output,
+    pressure: Output,
+    density: Output,
+    speed_of_sound: Output,
+    viscosity: Output,
+}
+
+impl Us76Model {
+    fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
+        Params::new(ctx.params, "us76", &[])?;
+        let altitude = d.input(
+            "geodetic_altitude",
+            "m",
+            "height above the Earth ellipsoid, used as geometric altitude above MSL, m",
+        );
+        let temperature = d.output("temperature", "K", "kinetic air temperature, K");
+        let pressure = d.output("pressure", "Pa", "static air pressure, Pa");
+        let density = d.output("density", "kg/m^3", "air density, kg/m^3");
+        let speed_of_sound = d.output(
+            "speed_of_sound",
+            "m/s",
+            "speed of sound sqrt(gamma R* T_M / M0), m/s",
+        );
+        let viscosity = d.output(
+            "dynamic_viscosity",
+            "Pa*s",
+            "dynamic viscosity of air (Sutherland's law), Pa*s",
+        );
+        Ok(Box::new(Us76Model {
+            altitude,
+            temperature,
+            pressure,
+            density,
+            speed_of_sound,
+            viscosity,
+        }))
+    }
+}
+
+impl Model for Us76Model {
+    fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
+        let state =
+            us76(io.scalar(self.altitude)).map_err(|e| ModelError::domain(e.to_string()))?;
+        io.set_scalar(self.temperature, state.temperature_k);
+        io.set_scalar(self.pressure, state.pressure_pa);
+        io.set_scalar(self.density, state.density_kg_m3);
+        io.set_scalar(self.speed_of_sound, state.speed_of_sound_m_s);
+        io.set_scalar(self.viscosity, state.dynamic_viscosity_pa_s);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::LIBRARY;
+    use rts_plugin_api::decl::PortRole;
+    use rts_plugin_api::instance::{Instance, StaticInstance};
+    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use std::sync::Arc;
+
+    fn create() -> StaticInstance {
+        let params = serde_json::json!({});
+        let ctx = CreateContext {
+            kind: "us76",
+            instance: "atm",
+            body: "vehicle",
+            params: &params,
+            logger: Logger::new("atm", Arc::new(|_, _, _| {})),
+        };
+        StaticInstance::create(&LIBRARY, &ctx).unwrap()
+    }
+
+    fn evaluate(inst: &StaticInstance, h: f64) -> Result<[f64; 5], ModelError> {
+        let mut outputs = [f64::NAN; 5];
+        inst.derivatives(Buffers {
+            time: 0.0,
+            stage: 0,
+            inputs: &[h],
+            states: &mut [],
+            outputs: &mut outputs,
+            derivatives: &mut [],
+        })?;
+        Ok(outputs)
+    }
+
+    #[test]
+    fn ports_follow_the_contract() {
+        let inst = create();
+        let got: Vec<(&str, PortRole, u32, &str, &str)> = inst
+            .declaration()
+            .ports
+            .iter()
+            .map(|p| {
+                (
+                    p.name.as_str(),
+                    p.role,
+                    p.size,
+                    p.unit.as_str(),
+                    p.frame.as_str(),
+                )
+            })
+            .collect();
+        use PortRole::{Input as I, Output as O};
+        assert_eq!(
+            got,
+            vec![
+                ("geodetic_altitude", I, 1, "m", "none"),
+                ("temperature", O, 1, "K", "none"),
+                ("pressure", O, 1, "Pa", "none"),
+                ("density", O, 1, "kg/m^3", "none"),
+                ("speed_of_sound", O, 1, "m/s", "none"),
+                ("dynamic_viscosity", O, 1, "Pa*s", "none"),
+            ]
+        );
+    }
+
+    /// Wiring: exactly the closed form's values (same function, same input: tolerance 0), and
+    /// the sea-level standard values to the digits the standard prints.
+    #[test]
+    fn outputs_are_the_us76_values() {
+        let inst = create();
+        for h in [-1000.0, 0.0, 9144.0, 11_000.0, 47_350.0, 86_000.0] {
+            let out = evaluate(&inst, h).unwrap();
+            let s = us76(h).unwrap();
+            assert_eq!(
+                out,
+                [
+                    s.temperature_k,
+                    s.pressure_pa,
+                    s.density_kg_m3,
+                    s.speed_of_sound_m_s,
+                    s.dynamic_viscosity_pa_s
+                ],
+                "h = {h}"
+            );
+        }
+        let sl = evaluate(&inst, 0.0).unwrap();
+        assert_eq!(sl[0], 288.15); // defining constant
+        assert_eq!(sl[1], 101_325.0); // defining constant
+                                      // Printed to 5 significant digits in the standard: 1.2250 kg/m^3, 340.29 m/s,
+                                      // 1.7894e-5 Pa s; half a unit in the last digit.
+        assert!((sl[2] - 1.2250).abs() < 5e-5, "rho {}", sl[2]);
+        assert!((sl[3] - 340.29).abs() < 5e-3, "a {}", sl[3]);
+        assert!((sl[4] - 1.7894e-5).abs() < 5e-10, "mu {}", sl[4]);
+    }
+
+    #[test]
+    fn outside_the_range_is_a_domain_error() {
+        let inst = create();
+        for h in [-1000.001, -5000.0, 86_000.5, 2.0e5, f64::NAN] {
+            let err = evaluate(&inst, h).unwrap_err();
+            assert_eq!(err.kind, ErrorKind::Domain, "h = {h}");
+            assert!(err.message.contains("altitude"), "{}", err.message);
+        }
+    }
+}

@@ -1,0 +1,442 @@
+//! Ellipsoid geometry: geodetic <-> ECEF conversion, radii of curvature, and the NED
+//! (geodetic) and F_V (geocentric local vertical) rotations.
+//!
+//! ECEF: Z along the spin axis, X through the prime meridian. All angles in radians,
+//! lengths in metres.
+
+use nalgebra::{Matrix3, RowVector3, Vector3};
+use std::f64::consts::FRAC_PI_2;
+
+/// A reference ellipsoid of revolution about ECEF Z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipsoid {
+    /// Semi-major (equatorial) axis, m.
+    pub a: f64,
+    /// Flattening (a - b) / a; 0 for a sphere, negative for a prolate spheroid. Must be < 1.
+    pub f: f64,
+}
+
+/// Geodetic coordinates relative to an [`Ellipsoid`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geodetic {
+    /// Geodetic latitude (angle of the ellipsoid normal with the equatorial plane), rad,
+    /// in [-pi/2, pi/2].
+    pub latitude: f64,
+    /// Longitude east of the prime meridian, rad, in [-pi, pi].
+    pub longitude: f64,
+    /// Height above the ellipsoid along its normal, m.
+    pub height: f64,
+}
+
+impl Ellipsoid {
+    /// WGS-84: a = 6378137 m, f = 1/298.257223563.
+    pub const WGS84: Ellipsoid = Ellipsoid {
+        a: 6_378_137.0,
+        f: 1.0 / 298.257_223_563,
+    };
+
+    /// A sphere of radius `radius_m` (m).
+    pub const fn sphere(radius_m: f64) -> Self {
+        Ellipsoid {
+            a: radius_m,
+            f: 0.0,
+        }
+    }
+
+    /// First eccentricity squared, e^2 = f (2 - f) (dimensionless).
+    pub fn e2(&self) -> f64 {
+        self.f * (2.0 - self.f)
+    }
+
+    /// Semi-minor (polar) axis b = a (1 - f), m.
+    pub fn b(&self) -> f64 {
+        self.a * (1.0 - self.f)
+    }
+
+    /// Prime-vertical radius of curvature N at geodetic latitude `lat` (rad), m.
+    pub fn prime_vertical_radius(&self, lat: f64) -> f64 {
+        let s = lat.sin();
+        self.a / (1.0 - self.e2() * s * s).sqrt()
+    }
+
+    /// Meridian radius of curvature M at geodetic latitude `lat` (rad), m.
+    pub fn meridian_radius(&self, lat: f64) -> f64 {
+        let s = lat.sin();
+        let w2 = 1.0 - self.e2() * s * s;
+        let one_minus_f = 1.0 - self.f;
+        self.a * one_minus_f * one_minus_f / (w2 * w2.sqrt())
+    }
+
+    /// ECEF position (m) of geodetic latitude `lat` (rad), longitude `lon` (rad), height `h` (m).
+    pub fn geodetic_to_ecef(&self, lat: f64, lon: f64, h: f64) -> Vector3<f64> {
+        let n = self.prime_vertical_radius(lat);
+        let one_minus_f = 1.0 - self.f;
+        let (sin_lat, cos_lat) = lat.sin_cos();
+        let (sin_lon, cos_lon) = lon.sin_cos();
+        let horizontal = (n + h) * cos_lat;
+        Vector3::new(
+            horizontal * cos_lon,
+            horizontal * sin_lon,
+            (n * one_minus_f * one_minus_f + h) * sin_lat,
+        )
+    }
+
+    /// Geodetic coordinates of an ECEF position (m).
+    ///
+    /// Closed form of Vermeille (2002) with Karney's (GeographicLib `Geocentric`) treatment of
+    /// cancellation, the equatorial plane inside the evolute, spheres and prolate spheroids; no
+    /// iteration. Round-off level (tested: < 1e-14 rad, < 1e-7 m) from the centre to 1e8 m.
+    /// The height is that of the nearest surface point. On the Z axis the longitude is 0; the
+    /// centre of an oblate ellipsoid maps to the north pole at height -b. Beyond 2a/epsilon
+    /// (~6e22 m for the Earth) the Earth is treated as a point.
+    pub fn ecef_to_geodetic(&self, r: &Vector3<f64>) -> Geodetic {
+        let (x, y, z) = (r.x, r.y, r.z);
+        let p = x.hypot(y);
+        let longitude = y.atan2(x);
+        let dist = p.hypot(z);
+        let e2 = self.e2();
+        let e4 = e2 * e2;
+        let e2m = (1.0 - self.f) * (1.0 - self.f);
+        let max_radius = 2.0 * self.a / f64::EPSILON;
+
+        let (latitude, height);
+        if dist > max_radius {
+            latitude = (0.5 * z).atan2((0.5 * x).hypot(0.5 * y));
+            height = dist;
+        } else if e4 == 0.0 {
+            latitude = if dist == 0.0 { FRAC_PI_2 } else { z.atan2(p) };
+            height = dist - self.a;
+        } else {
+            // Vermeille's p, q, r; S = r^3 s; T = r t; u, v, w, k as in his paper.
+            let mut pp = (p / self.a).powi(2);
+            let mut qq = e2m * (z / self.a).powi(2);
+            let rr = (pp + qq - e4) / 6.0;
+            if self.f < 0.0 {
+                std::mem::swap(&mut pp, &mut qq);
+            }
+            if !(e4 * qq == 0.0 && rr <= 0.0) {
+                let s = e4 * pp * qq / 4.0;
+                let r2 = rr * rr;
+                let r3 = rr * r2;
+                let disc = s * (2.0 * r3 + s);
+                let mut u = rr;
+                if disc >= 0.0 {
+                    let mut t3 = s + r3;
+                    t3 += if t3 < 0.0 { -disc.sqrt() } else { disc.sqrt() };
+                    let t = t3.cbrt();
+                    u += t + if t != 0.0 { r2 / t } else { 0.0 };
+                } else {
+                    let ang = (-disc).sqrt().atan2(-(s + r3));
+                    u += 2.0 * rr * (ang / 3.0).cos();
+                }
+                let v = (u * u + e4 * qq).sqrt();
+                let uv = if u < 0.0 { e4 * qq / (v - u) } else { u + v };
+                let w = (e2.abs() * (uv - qq) / (2.0 * v)).max(0.0);
+                let k = uv / ((uv + w * w).sqrt() + w);
+                let (k1, k2) = if self.f >= 0.0 {
+                    (k, k + e2)
+                } else {
+                    (k - e2, k)
+                };
+                latitude = (z / k1).atan2(p / k2);
+                height = (1.0 - e2m / k1) * (k1 * p / k2).hypot(z);
+            } else {
+                // On the equatorial plane inside the evolute (oblate), or on the axis (prolate).
+                let zz = (if self.f >= 0.0 { e4 - pp } else { pp } / e2m).sqrt();
+                let xx = if self.f < 0.0 { e4 - pp } else { pp }.sqrt();
+                latitude = if z < 0.0 { -zz } else { zz }.atan2(xx);
+                height = -self.a * if self.f >= 0.0 { e2m } else { 1.0 } * zz.hypot(xx) / e2.abs();
+            }
+        }
+        Geodetic {
+            latitude,
+            longitude,
+            height,
+        }
+    }
+}
+
+/// Geocentric latitude (rad) of an ECEF position (m): the angle of the position vector with the
+/// equatorial plane.
+pub fn geocentric_latitude(r_ecef: &Vector3<f64>) -> f64 {
+    r_ecef.z.atan2(r_ecef.x.hypot(r_ecef.y))
+}
+
+/// Rotation from ECEF to the local North-East-Down axes at latitude `lat` and longitude `lon`
+/// (rad): rows are the N, E, D unit vectors in ECEF, so `v_ned = C * v_ecef`.
+///
+/// With the geodetic latitude this is geodetic NED (D along the inward ellipsoid normal).
+pub fn dcm_ned_from_ecef(lat: f64, lon: f64) -> Matrix3<f64> {
+    let (sl, cl) = lat.sin_cos();
+    let (so, co) = lon.sin_cos();
+    Matrix3::from_rows(&[
+        RowVector3::new(-sl * co, -sl * so, cl),
+        RowVector3::new(-so, co, 0.0),
+        RowVector3::new(-cl * co, -cl * so, -sl),
+    ])
+}
+
+/// Rotation from ECEF to the geocentric local vertical F_V at ECEF position `r_ecef` (m): X north,
+/// Y east, Z towards the Earth's centre; `v_fv = C * v_ecef`. On the Z axis the longitude is
+/// taken as 0.
+pub fn dcm_ned_from_ecef_geocentric(r_ecef: &Vector3<f64>) -> Matrix3<f64> {
+    dcm_ned_from_ecef(geocentric_latitude(r_ecef), r_ecef.y.atan2(r_ecef.x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    const WGS84: Ellipsoid = Ellipsoid::WGS84;
+
+    fn latitudes_deg() -> Vec<f64> {
+        let mut lats: Vec<f64> = (-18..=18).map(|i| 5.0 * i as f64).collect();
+        lats.extend([
+            -89.999_999,
+            -89.9,
+            -0.001,
+            1e-9,
+            0.1,
+            45.0 + 1e-7,
+            89.0,
+            89.999,
+            89.999_999_9,
+        ]);
+        lats
+    }
+
+    const HEIGHTS_M: [f64; 14] = [
+        -6.3e6, -5.0e6, -1.0e6, -1.0e4, -500.0, -1e-3, 0.0, 1e-3, 1.0e3, 4.0e5, 3.6e6, 3.6e7,
+        3.5786e7, 1.0e8,
+    ];
+
+    #[test]
+    fn round_trip_geodetic_ecef_geodetic() {
+        let mut worst_lat = 0.0_f64;
+        let mut worst_h = 0.0_f64;
+        for ellipsoid in [
+            WGS84,
+            Ellipsoid {
+                a: 6.4e6,
+                f: 1.0 / 30.0,
+            },
+        ] {
+            for lat_deg in latitudes_deg() {
+                for lon_deg in [-180.0, -135.0, -1e-6, 0.0, 37.5, 90.0, 179.9] {
+                    let lat = lat_deg.to_radians();
+                    let lon = f64::to_radians(lon_deg);
+                    // Below -N (1 - e^2) the inward normal has crossed the equatorial plane and
+                    // the mirror foot point is nearer, so another (lat, h) is the right answer.
+                    let deepest = -ellipsoid.prime_vertical_radius(lat) * (1.0 - ellipsoid.e2());
+                    for h in HEIGHTS_M.into_iter().filter(|&h| h > deepest + 2.0e4) {
+                        let r = ellipsoid.geodetic_to_ecef(lat, lon, h);
+                        let g = ellipsoid.ecef_to_geodetic(&r);
+                        let dlat = (g.latitude - lat).abs();
+                        let dh = (g.height - h).abs();
+                        worst_lat = worst_lat.max(dlat);
+                        worst_h = worst_h.max(dh);
+                        assert!(dlat < 1e-11, "lat {lat_deg} h {h}: dlat {dlat:e}");
+                        assert!(dh < 1e-3, "lat {lat_deg} h {h}: dh {dh:e}");
+                        if lat_deg.abs() < 90.0 {
+                            let dlon = (g.longitude - lon).abs();
+                            let dlon = dlon.min(2.0 * PI - dlon);
+                            assert!(dlon < 1e-12, "lon {lon_deg}: {dlon:e}");
+                        }
+                    }
+                }
+            }
+        }
+        println!("round trip: worst |dlat| = {worst_lat:e} rad, worst |dh| = {worst_h:e} m");
+    }
+
+    #[test]
+    fn ecef_round_trip_and_nearest_point_near_centre() {
+        let mut worst = 0.0_f64;
+        for (e, i) in [WGS84, Ellipsoid { a: 6.0e6, f: -0.05 }]
+            .into_iter()
+            .flat_map(|e| (-20_i32..=20).map(move |i| (e, i)))
+        {
+            for j in 0..=20 {
+                let p = 4.0e3 * j as f64 * j as f64;
+                let z = 2.0e3 * i as f64 * i.abs() as f64;
+                let r = Vector3::new(p * 0.6, p * 0.8, z);
+                let g = e.ecef_to_geodetic(&r);
+                let back = e.geodetic_to_ecef(g.latitude, g.longitude, g.height);
+                worst = worst.max((back - r).norm());
+                assert!((back - r).norm() < 1e-6, "r = {r:?}: back {back:?}");
+                // No surface point is nearer than the foot point.
+                let dist = -g.height;
+                let nearest = (0..=20_000)
+                    .map(|k| {
+                        let t = -FRAC_PI_2 + PI * k as f64 / 20_000.0;
+                        (e.a * t.cos() - p).hypot(e.b() * t.sin() - z)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                assert!(dist <= nearest + 1e-6, "r = {r:?}: {dist} vs {nearest}");
+                assert!(dist >= nearest - 1.0, "r = {r:?}: {dist} vs {nearest}");
+            }
+        }
+        println!("near-centre ECEF round trip: worst {worst:e} m");
+    }
+
+    #[test]
+    fn centre_and_axis_points() {
+        let e = WGS84;
+        let g = e.ecef_to_geodetic(&Vector3::zeros());
+        assert_eq!(g.latitude, FRAC_PI_2);
+        assert!((g.height + e.b()).abs() < 1e-6);
+        let g = e.ecef_to_geodetic(&Vector3::new(0.0, 0.0, -e.b() - 100.0));
+        assert_eq!(g.latitude, -FRAC_PI_2);
+        assert!((g.height - 100.0).abs() < 1e-8);
+        assert_eq!(g.longitude, 0.0);
+        let g = e.ecef_to_geodetic(&Vector3::new(1.0e4, 0.0, 0.0));
+        let expected_height = -e.prime_vertical_radius(g.latitude) * (1.0 - e.e2());
+        assert!(
+            g.latitude > 0.0 && (g.height - expected_height).abs() < 1e-6,
+            "{g:?}"
+        );
+        let back = e.geodetic_to_ecef(g.latitude, g.longitude, g.height);
+        assert!((back - Vector3::new(1.0e4, 0.0, 0.0)).norm() < 1e-6);
+    }
+
+    #[test]
+    fn known_values_wgs84() {
+        let e = WGS84;
+        let g = e.ecef_to_geodetic(&Vector3::new(e.a, 0.0, 0.0));
+        assert_eq!((g.latitude, g.longitude), (0.0, 0.0));
+        assert!(g.height.abs() < 1e-9);
+        assert!((e.b() - 6_356_752.314_245).abs() < 1e-6);
+        assert!((e.e2() - 6.694_379_990_14e-3).abs() < 1e-14);
+        let lat = 45f64.to_radians();
+        let r = e.geodetic_to_ecef(lat, 0.0, 0.0);
+        let diff_deg = (lat - geocentric_latitude(&r)).to_degrees();
+        assert!((diff_deg - 0.1924).abs() < 1e-4, "{diff_deg}");
+        assert!((e.prime_vertical_radius(0.0) - e.a).abs() < 1e-9);
+        assert!((e.meridian_radius(0.0) - e.a * (1.0 - e.e2())).abs() < 1e-6);
+        let polar = e.a * e.a / e.b();
+        assert!((e.meridian_radius(FRAC_PI_2) - polar).abs() < 1e-6);
+        assert!((e.prime_vertical_radius(FRAC_PI_2) - polar).abs() < 1e-6);
+    }
+
+    #[test]
+    fn radii_match_the_curvature_of_the_meridian() {
+        let e = WGS84;
+        for lat_deg in [0.0_f64, 20.0, 45.0, 70.0, 89.0] {
+            let lat = lat_deg.to_radians();
+            let d = 1e-5;
+            let arc = (e.geodetic_to_ecef(lat + d, 0.0, 0.0)
+                - e.geodetic_to_ecef(lat - d, 0.0, 0.0))
+            .norm();
+            let m = e.meridian_radius(lat);
+            assert!((arc / (2.0 * d) - m).abs() / m < 1e-9, "lat {lat_deg}");
+            let horizontal = e.geodetic_to_ecef(lat, 0.0, 0.0).x;
+            let n = e.prime_vertical_radius(lat);
+            assert!((horizontal - n * lat.cos()).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn sphere_is_exact() {
+        let radius = 6_371_000.0;
+        let s = Ellipsoid::sphere(radius);
+        assert_eq!(s.e2(), 0.0);
+        assert_eq!(s.b(), radius);
+        for lat_deg in latitudes_deg() {
+            let lat = lat_deg.to_radians();
+            assert_eq!(s.prime_vertical_radius(lat), radius);
+            assert_eq!(s.meridian_radius(lat), radius);
+            for h in HEIGHTS_M {
+                let r = s.geodetic_to_ecef(lat, 0.3, h);
+                assert_eq!(r.z, (radius + h) * lat.sin());
+                let g = s.ecef_to_geodetic(&r);
+                assert_eq!(g.latitude, geocentric_latitude(&r));
+                assert_eq!(g.height, r.x.hypot(r.y).hypot(r.z) - radius);
+                assert_eq!(g.longitude, r.y.atan2(r.x));
+                assert!((g.latitude - lat).abs() < 1e-15 * (1.0 + radius / (radius + h).abs()));
+            }
+        }
+        let g = s.ecef_to_geodetic(&Vector3::zeros());
+        assert_eq!((g.latitude, g.height), (FRAC_PI_2, -radius));
+    }
+
+    #[test]
+    fn prolate_round_trip() {
+        let e = Ellipsoid { a: 6.0e6, f: -0.05 };
+        for lat_deg in latitudes_deg() {
+            for h in [-5.0e5, 0.0, 1.0e3, 4.0e5, 3.6e7] {
+                let lat = lat_deg.to_radians();
+                let g = e.ecef_to_geodetic(&e.geodetic_to_ecef(lat, 1.0, h));
+                assert!((g.latitude - lat).abs() < 1e-11, "lat {lat_deg} h {h}");
+                assert!((g.height - h).abs() < 1e-3, "lat {lat_deg} h {h}");
+            }
+        }
+    }
+
+    fn assert_orthonormal(c: &Matrix3<f64>) {
+        assert!((c * c.transpose() - Matrix3::identity()).abs().max() < 1e-15);
+        assert!((c.determinant() - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn geodetic_ned_dcm() {
+        let e = WGS84;
+        for lat_deg in latitudes_deg() {
+            for lon_deg in [-170.0_f64, -30.0, 0.0, 60.0, 135.0] {
+                let (lat, lon) = (lat_deg.to_radians(), lon_deg.to_radians());
+                let c = dcm_ned_from_ecef(lat, lon);
+                assert_orthonormal(&c);
+                // D is the inward normal: moving up by 1 m changes ECEF by -D.
+                let up = e.geodetic_to_ecef(lat, lon, 1.0) - e.geodetic_to_ecef(lat, lon, 0.0);
+                assert!((c * up - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-8);
+                // N points towards increasing latitude, E towards increasing longitude.
+                let north =
+                    e.geodetic_to_ecef(lat + 1e-7, lon, 0.0) - e.geodetic_to_ecef(lat, lon, 0.0);
+                let ned = c * north.normalize();
+                assert!(ned.x > 0.999_999 && ned.y.abs() < 1e-6, "{ned:?}");
+                if lat_deg.abs() < 89.0 {
+                    let east = e.geodetic_to_ecef(lat, lon + 1e-7, 0.0)
+                        - e.geodetic_to_ecef(lat, lon, 0.0);
+                    let ned = c * east.normalize();
+                    assert!(ned.y > 0.999_999 && ned.x.abs() < 1e-6, "{ned:?}");
+                }
+            }
+        }
+        let c = dcm_ned_from_ecef(0.0, 0.0);
+        assert_eq!(
+            c * Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, -1.0)
+        );
+        assert_eq!(c * Vector3::new(0.0, 0.0, 1.0), Vector3::new(1.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn geocentric_dcm_points_down_to_the_centre() {
+        let e = WGS84;
+        for lat_deg in latitudes_deg() {
+            for lon_deg in [-170.0_f64, 0.0, 60.0] {
+                for h in [-1.0e4, 0.0, 4.0e5, 3.6e7] {
+                    let r = e.geodetic_to_ecef(lat_deg.to_radians(), lon_deg.to_radians(), h);
+                    let c = dcm_ned_from_ecef_geocentric(&r);
+                    assert_orthonormal(&c);
+                    let v = c * r;
+                    assert!((v.z + r.norm()).abs() < 1e-8 * r.norm(), "{v:?}");
+                    assert!(v.x.abs() < 1e-8 * r.norm() && v.y.abs() < 1e-8 * r.norm());
+                    let delta = lat_deg.to_radians() - geocentric_latitude(&r);
+                    let between = dcm_ned_from_ecef(lat_deg.to_radians(), lon_deg.to_radians())
+                        * c.transpose();
+                    // NED = R2(-delta) F_V: a rotation about the common east axis.
+                    assert!((between[(1, 1)] - 1.0).abs() < 1e-12);
+                    assert!((between[(0, 2)] - delta.sin()).abs() < 1e-12, "{between}");
+                }
+            }
+        }
+        let c = dcm_ned_from_ecef_geocentric(&Vector3::new(0.0, 0.0, 7.0e6));
+        assert_orthonormal(&c);
+        let down = c * Vector3::new(0.0, 0.0, 1.0);
+        assert!(
+            (down - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-15,
+            "{down:?}"
+        );
+    }
+}

@@ -1,0 +1,45 @@
+//! rts environment models.
+//!
+//! The pure math ([`us76`], [`geodesy`], [`gravity`]) and the model kinds built on it:
+//! `wgs84_j2` and `spherical_earth` ([`earth`]) and `us76` ([`atmosphere`]), exported as the
+//! library `environment`.
+
+pub mod atmosphere;
+pub mod earth;
+pub mod geodesy;
+pub mod gravity;
+mod params;
+pub mod us76;
+
+use rts_plugin_api::Library;
+
+/// The `environment` plugin library: Earth models and the standard atmosphere.
+pub static LIBRARY: Library = Library {
+    name: "environment",
+    version: env!("CARGO_PKG_VERSION"),
+    kinds: &[earth::WGS84_J2, earth::SPHERICAL_EARTH, atmosphere::US76],
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rts_plugin_api::instance::StaticInstance;
+    use rts_plugin_api::{CreateContext, Logger};
+    use std::sync::Arc;
+
+    /// What `rts plugins` does: create every kind from its example parameters.
+    #[test]
+    fn every_kind_creates_from_its_example_params() {
+        for kind in LIBRARY.kinds {
+            let params: serde_json::Value = serde_json::from_str(kind.example_params).unwrap();
+            let ctx = CreateContext {
+                kind: kind.name,
+                instance: "x",
+                body: "vehicle",
+                params: &params,
+                logger: Logger::new("x", Arc::new(|_, _, _| {})),
+            };
+            StaticInstance::create(&LIBRARY, &ctx).unwrap();
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! rts mass models.
