@@ -190,12 +190,28 @@ impl Evaluator {
 
     /// Call `step_accepted` on every enabled model at the store's current values.
     pub fn step_accepted(&mut self, t: f64, dydt: &mut [f64]) -> Result<(), RunError> {
-        self.for_each_enabled(t, dydt, "step_accepted", |inst, b| inst.step_accepted(b))
+        self.for_each_enabled(t, dydt, "step_accepted", |inst, b| inst.step_accepted(b.0))
     }
 
     /// Call `on_event` on every enabled model.
     pub fn on_event(&mut self, t: f64, event: &str, dydt: &mut [f64]) -> Result<(), RunError> {
-        self.for_each_enabled(t, dydt, "on_event", |inst, b| inst.on_event(event, b))
+        self.for_each_enabled(t, dydt, "on_event", |inst, b| inst.on_event(event, b.0))
+    }
+
+    /// Call `discrete_update` on the instances in `due` (enabled ones only).
+    pub fn discrete_update(
+        &mut self,
+        t: f64,
+        due: &[usize],
+        dydt: &mut [f64],
+    ) -> Result<(), RunError> {
+        self.for_each_enabled(t, dydt, "discrete_update", |inst, b| {
+            if due.contains(&b.1) {
+                inst.discrete_update(b.0)
+            } else {
+                Ok(())
+            }
+        })
     }
 
     fn for_each_enabled(
@@ -205,7 +221,7 @@ impl Evaluator {
         call: &'static str,
         mut f: impl FnMut(
             &mut Box<dyn rts_plugin_api::instance::Instance>,
-            Buffers<'_>,
+            (Buffers<'_>, usize),
         ) -> Result<(), rts_plugin_api::ModelError>,
     ) -> Result<(), RunError> {
         let plan = &self.body.phases[self.phase];
@@ -222,14 +238,17 @@ impl Evaluator {
                 self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
             let r = f(
                 &mut self.body.instances[i],
-                Buffers {
-                    time: t,
-                    stage: 0,
-                    inputs: buf,
-                    states,
-                    outputs,
-                    derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
-                },
+                (
+                    Buffers {
+                        time: t,
+                        stage: 0,
+                        inputs: buf,
+                        states,
+                        outputs,
+                        derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
+                    },
+                    i,
+                ),
             );
             if let Err(error) = r {
                 return Err(RunError::Model {

@@ -261,12 +261,6 @@ impl AnyStepper {
     ) -> Result<f64, IntegratorError<RunError>> {
         dispatch!(self, s => s.step(sys, t_stop))
     }
-    fn t(&self) -> f64 {
-        dispatch!(self, s => s.t())
-    }
-    fn t_prev(&self) -> f64 {
-        dispatch!(self, s => s.t_prev())
-    }
     fn y(&self) -> &[f64] {
         dispatch!(self, s => s.y())
     }
@@ -512,12 +506,14 @@ fn fly(
     let body_name = ev.body.name.clone();
     let atol = ev.body.atol.clone();
     let mut y_event = vec![0.0; y.len()];
+    let mut clock = DiscreteClock::new(ev, flight.model.start_time);
     ev.states_from_store(y);
     for k in 0..ev.body.phases.len() {
         ev.phase = k;
         let phase_name = ev.body.phases[k].name.clone();
         let until = ev.body.phases[k].until.clone();
         ev.initialise(*t, y, dydt)?;
+        clock.run_due(ev, *t, y, dydt)?;
         progress.row(&ev.store)?;
         let mut stepper = make_stepper(flight, &atol, ev.body.phases[k].h_max).map_err(|m| {
             RunError::Integrator {
@@ -527,7 +523,7 @@ fn fly(
                 message: format!("invalid integrator settings: {m}"),
             }
         })?;
-        let (t_end, slot_dir) = match &until {
+        let (t_end, crossing) = match &until {
             EndCondition::Time(te) => (*te, None),
             EndCondition::Crossing {
                 slot,
@@ -536,67 +532,66 @@ fn fly(
                 ..
             } => (f64::INFINITY, Some((*slot, *value, *direction))),
         };
-        let ended_at_entry = match slot_dir {
+        let ended_at_entry = match crossing {
             None => *t >= t_end,
             Some((slot, value, dir)) => holds_at_entry(dir, condition_value(ev, slot, value)),
         };
-        if !ended_at_entry {
-            stepper
-                .start(&mut System { evaluator: ev }, *t, y)
-                .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
-            let mut g_prev = slot_dir.map(|(s, v, _)| condition_value(ev, s, v));
-            loop {
-                let t_prev = *t;
-                let t_new = stepper
-                    .step(&mut System { evaluator: ev }, t_end)
+        let mut restart = true;
+        let mut g_prev = None;
+        loop {
+            if ended_at_entry {
+                break;
+            }
+            if restart {
+                stepper
+                    .start(&mut System { evaluator: ev }, *t, y)
                     .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
-                y.copy_from_slice(stepper.y());
-                ev.evaluate(t_new, y, dydt)?;
-                if let (Some((slot, value, dir)), Some(gp)) = (slot_dir, g_prev) {
-                    let g_new = condition_value(ev, slot, value);
-                    if crossed(dir, gp, g_new) {
-                        let t_event = locate_crossing(
-                            |tt| {
-                                stepper.dense(tt, &mut y_event);
-                                ev.evaluate(tt, &y_event, dydt)?;
-                                Ok::<f64, RunError>(condition_value(ev, slot, value))
-                            },
-                            t_prev,
-                            gp,
-                            t_new,
-                            g_new,
-                        )?;
-                        write_grid_rows(
-                            progress,
-                            &stepper,
-                            ev,
-                            &mut y_event,
-                            dydt,
-                            t_event,
-                            false,
-                        )?;
-                        stepper.dense(t_event, y);
-                        ev.evaluate(t_event, y, dydt)?;
-                        *t = t_event;
-                        break;
-                    }
-                    g_prev = Some(g_new);
-                }
-                ev.step_accepted(t_new, dydt)?;
-                ev.evaluate(t_new, y, dydt)?;
-                progress.extrema.update(&ev.store);
-                write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
-                y.copy_from_slice(stepper.y());
-                ev.evaluate(t_new, y, dydt)?;
-                *t = t_new;
-                if *t >= t_end {
+                g_prev = crossing.map(|(s, v, _)| condition_value(ev, s, v));
+                restart = false;
+            }
+            let t_prev = *t;
+            let t_stop = t_end.min(clock.next_tick(ev));
+            let t_new = stepper
+                .step(&mut System { evaluator: ev }, t_stop)
+                .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+            y.copy_from_slice(stepper.y());
+            ev.evaluate(t_new, y, dydt)?;
+            if let (Some((slot, value, dir)), Some(gp)) = (crossing, g_prev) {
+                let g_new = condition_value(ev, slot, value);
+                if crossed(dir, gp, g_new) {
+                    let t_event = locate_crossing(
+                        |tt| {
+                            stepper.dense(tt, &mut y_event);
+                            ev.evaluate(tt, &y_event, dydt)?;
+                            Ok::<f64, RunError>(condition_value(ev, slot, value))
+                        },
+                        t_prev,
+                        gp,
+                        t_new,
+                        g_new,
+                    )?;
+                    write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_event, false)?;
+                    stepper.dense(t_event, y);
+                    ev.evaluate(t_event, y, dydt)?;
+                    *t = t_event;
                     break;
                 }
-                let _ = stepper.t_prev();
+                g_prev = Some(g_new);
             }
-            add_stats(stats, stepper.stats());
-            let _ = stepper.t();
+            ev.step_accepted(t_new, dydt)?;
+            ev.evaluate(t_new, y, dydt)?;
+            progress.extrema.update(&ev.store);
+            write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
+            ev.evaluate(t_new, y, dydt)?;
+            *t = t_new;
+            if *t >= t_end {
+                break;
+            }
+            if clock.run_due(ev, *t, y, dydt)? {
+                restart = true;
+            }
         }
+        add_stats(stats, stepper.stats());
         progress.row(&ev.store)?;
         let event_name = format!("phase:{phase_name}");
         events.push(EventRecord {
@@ -610,6 +605,74 @@ fn fly(
         ev.states_from_store(y);
     }
     Ok(())
+}
+
+/// The sample times of the discrete models: model i updates at start + k * period.
+struct DiscreteClock {
+    start: f64,
+    models: Vec<(usize, f64)>,
+    next: Vec<u64>,
+    due: Vec<usize>,
+}
+
+impl DiscreteClock {
+    fn new(ev: &Evaluator, start: f64) -> Self {
+        let models: Vec<(usize, f64)> = ev
+            .body
+            .layouts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, l)| l.decl.sample_period.map(|p| (i, p)))
+            .collect();
+        DiscreteClock {
+            start,
+            next: vec![0; models.len()],
+            due: Vec::with_capacity(models.len()),
+            models,
+        }
+    }
+
+    fn tick(&self, k: usize) -> f64 {
+        self.start + self.next[k] as f64 * self.models[k].1
+    }
+
+    /// The next sample time of any enabled discrete model (infinity if none).
+    fn next_tick(&self, ev: &Evaluator) -> f64 {
+        let enabled = &ev.body.phases[ev.phase].enabled;
+        (0..self.models.len())
+            .filter(|&k| enabled[self.models[k].0])
+            .map(|k| self.tick(k))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Run `discrete_update` of every enabled model whose sample time is `t`; true if any ran
+    /// (the integrator must then restart: its inputs jumped).
+    fn run_due(
+        &mut self,
+        ev: &mut Evaluator,
+        t: f64,
+        y: &mut [f64],
+        dydt: &mut [f64],
+    ) -> Result<bool, RunError> {
+        self.due.clear();
+        let enabled = ev.body.phases[ev.phase].enabled.clone();
+        for k in 0..self.models.len() {
+            while self.tick(k) < t || Progress::same_time(self.tick(k), t) {
+                if enabled[self.models[k].0] && Progress::same_time(self.tick(k), t) {
+                    self.due.push(self.models[k].0);
+                }
+                self.next[k] += 1;
+            }
+        }
+        if self.due.is_empty() {
+            return Ok(false);
+        }
+        ev.evaluate(t, y, dydt)?;
+        ev.discrete_update(t, &self.due, dydt)?;
+        ev.states_from_store(y);
+        ev.evaluate(t, y, dydt)?;
+        Ok(true)
+    }
 }
 
 /// Write the grid rows in (t_prev, t_to] (or up to but not at t_to when `inclusive` is false),

@@ -1,1 +1,226 @@
-//! Shared helpers for the integration tests.
+//! Shared helpers for the integration tests: where the built host, the plugin libraries, the
+//! flight models and the shared reference data are, and how to run the host.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root (the folder holding the top-level Cargo.toml).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ has a parent folder")
+        .to_path_buf()
+}
+
+/// The folder holding the built `rts` executable and the plugin libraries: the parent of the
+/// folder of the running test executable (`target/<profile>/deps/..`).
+pub fn build_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test executable has a path");
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("test executables live in target/<profile>/deps")
+        .to_path_buf()
+}
+
+/// The built host executable; panics with the command to build it when missing
+/// (`cargo test` does not build the cdylib plugins or the binary of another package).
+pub fn rts_binary() -> PathBuf {
+    let p = build_dir().join(format!("rts{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        p.is_file(),
+        "{} is missing: build the workspace first (cargo build --workspace)",
+        p.display()
+    );
+    p
+}
+
+/// The folder the plugin libraries are built into.
+pub fn plugin_dir() -> PathBuf {
+    let dir = build_dir();
+    let probe = dir.join(format!(
+        "{}environment{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
+    assert!(
+        probe.is_file(),
+        "{} is missing: build the workspace first (cargo build --workspace)",
+        probe.display()
+    );
+    dir
+}
+
+/// Run the built host with `args`, with no plugin path from the environment.
+pub fn run_rts<I, S>(args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    Command::new(rts_binary())
+        .args(args)
+        .env_remove("RTS_PLUGIN_PATH")
+        .output()
+        .expect("the rts executable runs")
+}
+
+/// The shared folder beside the repository (`RTS_SHARED_DIR` overrides); panics naming the
+/// path when it is missing, so that reference comparisons never pass by skipping.
+pub fn shared_dir() -> PathBuf {
+    let p = std::env::var_os("RTS_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("..").join("shared"));
+    assert!(
+        p.join("reference").is_dir(),
+        "reference data folder {} is missing (set RTS_SHARED_DIR to the shared folder)",
+        p.join("reference").display()
+    );
+    p
+}
+
+/// A CSV file as a header and rows of numbers.
+pub struct Table {
+    /// Column names.
+    pub headers: Vec<String>,
+    /// Rows.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Read a numeric CSV file (non-numeric cells read as NaN).
+    pub fn read(path: &Path) -> Table {
+        let mut reader = csv::Reader::from_path(path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let headers = reader
+            .headers()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .iter()
+            .map(|h| h.trim().to_string())
+            .collect();
+        let rows = reader
+            .records()
+            .map(|r| {
+                r.unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+                    .iter()
+                    .map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        Table { headers, rows }
+    }
+
+    /// Index of column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.headers.iter().position(|h| h == name)
+    }
+}
+
+/// A flight-model fixture of the host tests (`tests/fixtures/<name>`).
+pub fn fixture(name: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name);
+    assert!(p.is_file(), "fixture {} is missing", p.display());
+    p
+}
+
+/// The file of plugin library `name` in [`plugin_dir`]; panics with the command to build it
+/// when missing.
+pub fn plugin_library(name: &str) -> PathBuf {
+    let p = build_dir().join(format!(
+        "{}{name}{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
+    assert!(
+        p.is_file(),
+        "{} is missing: build the workspace first (cargo build --workspace)",
+        p.display()
+    );
+    p
+}
+
+/// A fresh, empty folder under the system's temporary folder, removed (with its content) when
+/// dropped.
+pub struct TempDir {
+    path: PathBuf,
+}
+
+impl TempDir {
+    /// A new folder whose name starts with `rts-<label>-`.
+    pub fn new(label: &str) -> TempDir {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.subsec_nanos())
+            .unwrap_or(0);
+        let path = std::env::temp_dir().join(format!(
+            "rts-{label}-{}-{}-{nanos}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        std::fs::create_dir_all(&path)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", path.display()));
+        TempDir { path }
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+/// Standard error of a finished process, as text.
+pub fn stderr_of(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Standard output of a finished process, as text.
+pub fn stdout_of(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Check that the host exited with `code` and printed no panic message or backtrace, and
+/// return its one `error: ` line (without the prefix) when the code is not 0.
+pub fn expect_exit(out: &Output, code: i32) -> String {
+    let stderr = stderr_of(out);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "expected exit code {code}; stderr:\n{stderr}\nstdout:\n{}",
+        stdout_of(out)
+    );
+    for bad in [
+        "panicked at",
+        "stack backtrace",
+        "RUST_BACKTRACE",
+        "thread '",
+    ] {
+        assert!(!stderr.contains(bad), "stderr contains `{bad}`:\n{stderr}");
+    }
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter_map(|l| l.strip_prefix("error: "))
+        .collect();
+    if code == 0 {
+        assert!(errors.is_empty(), "an error was printed:\n{stderr}");
+        String::new()
+    } else {
+        assert_eq!(errors.len(), 1, "expected one error line:\n{stderr}");
+        errors[0].to_string()
+    }
+}
+
+/// The `summary.json` of a run into `dir`.
+pub fn read_summary(dir: &Path) -> serde_json::Value {
+    let p = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}

@@ -308,7 +308,7 @@ mod tests {
     const GM: f64 = 3.986_004_418e14;
     const J2: f64 = 1.082_629_821e-3;
     // Round-Earth radius of NESC cases 4 and 5.
-    const R_ROUND: f64 = 6_371_007.1809;
+    const R_ROUND: f64 = 6_371_007.180_9;
 
     fn create(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
         let ctx = CreateContext {

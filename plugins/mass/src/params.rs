@@ -16,7 +16,11 @@ pub(crate) struct Params<'a> {
 
 impl<'a> Params<'a> {
     /// Accept `value` (an object, or null for none) if all its keys are among `known`.
-    pub(crate) fn new(value: &'a Value, kind: &str, known: &[ParamDoc]) -> Result<Self, ModelError> {
+    pub(crate) fn new(
+        value: &'a Value,
+        kind: &str,
+        known: &[ParamDoc],
+    ) -> Result<Self, ModelError> {
         let map = match value {
             Value::Object(map) => map,
             Value::Null => return Ok(Params { map: None }),
@@ -41,7 +45,10 @@ impl<'a> Params<'a> {
     }
 
     /// The value of `name`, or `None` if it is absent or null.
-    pub(crate) fn optional<T: DeserializeOwned>(&self, name: &str) -> Result<Option<T>, ModelError> {
+    pub(crate) fn optional<T: DeserializeOwned>(
+        &self,
+        name: &str,
+    ) -> Result<Option<T>, ModelError> {
         match self.map.and_then(|m| m.get(name)) {
             None | Some(Value::Null) => Ok(None),
             Some(v) => T::deserialize(v)

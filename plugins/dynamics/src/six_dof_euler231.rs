@@ -1,0 +1,1625 @@
+//! Model kind `six_dof_euler231`: the paper's 12-state 6-DOF equations of motion
+//! ([`crate::euler231_eom`]) as a two-stage rts model.
+//!
+//! # States
+//! | port | size | unit | frame | meaning |
+//! | --- | --- | --- | --- | --- |
+//! | `velocity_rel_body` | 3 | m/s | body | velocity relative to the Earth (d/dt of the ECEF position) |
+//! | `geocentric_radius` | 1 | m | none | distance of the CM from the Earth's centre |
+//! | `geocentric_longitude` | 1 | rad | none | longitude, east positive |
+//! | `geocentric_latitude` | 1 | rad | none | geocentric latitude |
+//! | `rate_inertial_body` | 3 | rad/s | body | angular velocity relative to ECI |
+//! | `euler231` | 3 | rad | body<-local_vertical | 2-3-1 angles theta, psi, phi from F_V (geocentric N, E, D) |
+//!
+//! # Stages
+//! * Stage 0 reads the states, `time` and `earth_rotation_rate` and writes the kinematic
+//!   outputs `position_ecef`, `velocity_rel_ecef`, `dcm_body_from_ecef`, `position_eci`,
+//!   `velocity_eci` and `rate_rel_earth_body` (ECI = ECEF at t = 0).
+//! * Stage 1 reads `gravitation_ecef`, the sums `force_body`, `moment_body`, `exhaust_tensor`,
+//!   and `mass`, `inertia`, `inertia_rate`, and writes the 12 state derivatives
+//!   ([`euler231_eom::derivatives`], variable-mass moments per `variable_mass_moments`).
+//!
+//! # Initial conditions
+//! `initialise` converts the geodetic parameters (geodetic latitude, longitude and height, NED
+//! velocity, 3-2-1 attitude relative to geodetic NED, body rates) to the states with the Earth's
+//! `earth_semi_major_axis` and `earth_flattening` read from the host, so that the flight model's
+//! Earth constants are the only ones used.
+//!
+//! # Singularities
+//! * The 2-3-1 sequence is singular at psi = +-90 deg (body x axis horizontal, pointing east or
+//!   west): `derivatives` returns a [`ModelError::domain`] naming the singularity when
+//!   |cos psi| < [`SINGULAR_COS_PSI`] (at a trial stage the host retries with a smaller step;
+//!   a trajectory that really reaches it fails with that message), and `initialise` refuses
+//!   an initial attitude on it (NESC case 9). The angle rates grow as 1/cos psi well before
+//!   that, so keep |psi| clear of 90 deg; fly such trajectories (eastward pitch-over to the
+//!   horizontal, tumbling bodies, orbit) with the quaternion 6-DOF model.
+//! * The spherical position coordinates are singular at the poles (cos latitude <
+//!   [`POLE_COS_LATITUDE`], also a domain error); the quaternion model has no such limit.
+//!
+//! # Tolerances
+//! Default absolute tolerances (flight models override them per state): velocity
+//! [`ATOL_VELOCITY`], radius [`ATOL_RADIUS`], longitude and latitude
+//! [`ATOL_ANGULAR_POSITION`] (derived from a length: [`ATOL_POSITION_LENGTH`] over
+//! [`ATOL_REFERENCE_RADIUS`], never a generic angle), rates [`ATOL_RATE`], Euler angles
+//! [`ATOL_EULER`].
+
+use nalgebra::{Matrix3, Vector3};
+use rts_environment::geodesy::Ellipsoid;
+use rts_plugin_api::{
+    CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
+};
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
+
+use crate::euler231_eom::{
+    self, dcm_body_from_ecef, dcm_ecef_from_eci, position_ecef, Euler231Inputs, Euler231State,
+    InitialBodyRates, InitialConditions, VariableMassMoments,
+};
+
+/// |cos psi| below which the 2-3-1 angle rates are treated as singular (domain error).
+pub const SINGULAR_COS_PSI: f64 = 1e-9;
+/// cos(geocentric latitude) below which the longitude rate is treated as singular (a pole;
+/// about 6 mm from the spin axis at the Earth's radius).
+pub const POLE_COS_LATITUDE: f64 = 1e-9;
+
+/// Default absolute tolerance of `velocity_rel_body`, m/s.
+pub const ATOL_VELOCITY: f64 = 1e-6;
+/// Default absolute tolerance of `geocentric_radius`, m.
+pub const ATOL_RADIUS: f64 = 1e-4;
+/// Length from which the angular-position tolerance is derived, m.
+pub const ATOL_POSITION_LENGTH: f64 = 1e-4;
+/// Radius that turns [`ATOL_POSITION_LENGTH`] into an angle, m (about the Earth's radius).
+pub const ATOL_REFERENCE_RADIUS: f64 = 6.4e6;
+/// Default absolute tolerance of `geocentric_longitude` and `geocentric_latitude`, rad:
+/// 1e-4 m over 6.4e6 m (1.6e-11 rad).
+pub const ATOL_ANGULAR_POSITION: f64 = ATOL_POSITION_LENGTH / ATOL_REFERENCE_RADIUS;
+/// Default absolute tolerance of `rate_inertial_body`, rad/s.
+pub const ATOL_RATE: f64 = 1e-9;
+/// Default absolute tolerance of `euler231`, rad.
+pub const ATOL_EULER: f64 = 1e-9;
+
+/// The flight-model parameters, as written in JSON.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Params {
+    geodetic_latitude_deg: f64,
+    longitude_deg: f64,
+    geodetic_altitude: f64,
+    velocity_rel_ned: [f64; 3],
+    euler321_deg: [f64; 3],
+    #[serde(default)]
+    rate_inertial_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    rate_rel_earth_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    rate_rel_ned_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    variable_mass_moments: VariableMassMoments,
+}
+
+/// Checks that a JSON value deserializes as `T` (to name the parameter whose value is wrong:
+/// serde names missing and unknown fields but not a field whose value has the wrong type).
+fn probe<T: DeserializeOwned>(v: &serde_json::Value) -> Result<(), String> {
+    T::deserialize(v).map(|_| ()).map_err(|e| e.to_string())
+}
+
+type Probe = fn(&serde_json::Value) -> Result<(), String>;
+
+const PROBES: [(&str, Probe); 9] = [
+    ("geodetic_latitude_deg", probe::<f64>),
+    ("longitude_deg", probe::<f64>),
+    ("geodetic_altitude", probe::<f64>),
+    ("velocity_rel_ned", probe::<[f64; 3]>),
+    ("euler321_deg", probe::<[f64; 3]>),
+    ("rate_inertial_body_deg_s", probe::<Option<[f64; 3]>>),
+    ("rate_rel_earth_body_deg_s", probe::<Option<[f64; 3]>>),
+    ("rate_rel_ned_body_deg_s", probe::<Option<[f64; 3]>>),
+    ("variable_mass_moments", probe::<VariableMassMoments>),
+];
+
+/// Parse the parameters; a value of the wrong type is reported with its parameter's name.
+fn parse_params(ctx: &CreateContext<'_>) -> Result<Params, ModelError> {
+    ctx.params::<Params>().map_err(|e| {
+        let Some(object) = ctx.params.as_object() else {
+            return ModelError::parameter(format!(
+                "six_dof_euler231 parameters must be a JSON object: {}",
+                e.message
+            ));
+        };
+        for (name, check) in PROBES {
+            if let Some(Err(why)) = object.get(name).map(check) {
+                return ModelError::parameter(format!("parameter `{name}`: {why}"));
+            }
+        }
+        e
+    })
+}
+
+fn check_finite(name: &str, values: &[f64]) -> Result<(), ModelError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(format!(
+            "parameter `{name}` must be finite, got {values:?}"
+        )))
+    }
+}
+
+fn check_range(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ModelError> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(format!(
+            "parameter `{name}` must be in [{lo}, {hi}] {unit}, got {value}"
+        )))
+    }
+}
+
+/// How the initial body rates were given (rad/s, body axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RatesGiven {
+    Inertial(Vector3<f64>),
+    RelativeToEarth(Vector3<f64>),
+    RelativeToNed(Vector3<f64>),
+}
+
+/// Validated initial conditions (SI, radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Initial {
+    latitude: f64,
+    longitude: f64,
+    height: f64,
+    velocity_ned: Vector3<f64>,
+    yaw: f64,
+    pitch: f64,
+    roll: f64,
+    rates: RatesGiven,
+}
+
+impl Initial {
+    fn from_params(p: &Params) -> Result<Self, ModelError> {
+        let lat = p.geodetic_latitude_deg;
+        if !(lat.is_finite() && lat.abs() < 90.0) {
+            return Err(ModelError::parameter(format!(
+                "parameter `geodetic_latitude_deg` must be strictly between -90 and 90 deg (the \
+                 spherical position coordinates are singular at the poles; use the quaternion \
+                 6-DOF model there), got {lat}"
+            )));
+        }
+        check_range("longitude_deg", p.longitude_deg, -360.0, 360.0, "deg")?;
+        check_finite("geodetic_altitude", &[p.geodetic_altitude])?;
+        check_finite("velocity_rel_ned", &p.velocity_rel_ned)?;
+        let [yaw, pitch, roll] = p.euler321_deg;
+        check_range("euler321_deg[0] (yaw)", yaw, -360.0, 360.0, "deg")?;
+        check_range("euler321_deg[1] (pitch)", pitch, -90.0, 90.0, "deg")?;
+        check_range("euler321_deg[2] (roll)", roll, -360.0, 360.0, "deg")?;
+        let mut given: Vec<(&str, RatesGiven)> = Vec::new();
+        let mut take =
+            |name: &'static str, value: Option<[f64; 3]>, kind: fn(Vector3<f64>) -> RatesGiven| {
+                if let Some(v) = value {
+                    check_finite(name, &v)?;
+                    given.push((name, kind(Vector3::from(v).map(f64::to_radians))));
+                }
+                Ok::<(), ModelError>(())
+            };
+        take(
+            "rate_inertial_body_deg_s",
+            p.rate_inertial_body_deg_s,
+            RatesGiven::Inertial,
+        )?;
+        take(
+            "rate_rel_earth_body_deg_s",
+            p.rate_rel_earth_body_deg_s,
+            RatesGiven::RelativeToEarth,
+        )?;
+        take(
+            "rate_rel_ned_body_deg_s",
+            p.rate_rel_ned_body_deg_s,
+            RatesGiven::RelativeToNed,
+        )?;
+        let rates = match given.as_slice() {
+            [(_, rates)] => *rates,
+            _ => {
+                let names: Vec<&str> = given.iter().map(|(n, _)| *n).collect();
+                return Err(ModelError::parameter(format!(
+                    "give exactly one of `rate_inertial_body_deg_s`, `rate_rel_earth_body_deg_s` \
+                     (the NESC \"local rates\") or `rate_rel_ned_body_deg_s` (deg/s, body \
+                     axes); got {}",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(" and ")
+                    }
+                )));
+            }
+        };
+        Ok(Initial {
+            latitude: lat.to_radians(),
+            longitude: p.longitude_deg.to_radians(),
+            height: p.geodetic_altitude,
+            velocity_ned: Vector3::from(p.velocity_rel_ned),
+            yaw: yaw.to_radians(),
+            pitch: pitch.to_radians(),
+            roll: roll.to_radians(),
+            rates,
+        })
+    }
+}
+
+/// The `six_dof_euler231` model.
+pub struct SixDofEuler231 {
+    initial: Initial,
+    variable_mass: VariableMassMoments,
+    // stage-0 inputs
+    time: Input,
+    earth_rotation_rate: Input,
+    earth_semi_major_axis: Input,
+    earth_flattening: Input,
+    // states
+    velocity_rel_body: State,
+    geocentric_radius: State,
+    geocentric_longitude: State,
+    geocentric_latitude: State,
+    rate_inertial_body: State,
+    euler231: State,
+    // stage-0 outputs
+    position_ecef: Output,
+    velocity_rel_ecef: Output,
+    dcm_body_from_ecef: Output,
+    position_eci: Output,
+    velocity_eci: Output,
+    rate_rel_earth_body: Output,
+    // stage-1 inputs
+    gravitation_ecef: Input,
+    force_body: Input,
+    moment_body: Input,
+    exhaust_tensor: Input,
+    mass: Input,
+    inertia: Input,
+    inertia_rate: Input,
+}
+
+/// Row-major values of a matrix (the ports' layout; nalgebra stores column-major).
+fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
+    [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 0)],
+        m[(2, 1)],
+        m[(2, 2)],
+    ]
+}
+
+fn from_row_major(v: &[f64; 9]) -> Matrix3<f64> {
+    Matrix3::from_row_slice(v)
+}
+
+impl SixDofEuler231 {
+    /// Constructor of the kind: parse and check the parameters, declare the ports.
+    pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
+        let p = parse_params(ctx)?;
+        let initial = Initial::from_params(&p)?;
+
+        let time = d.input("time", "s", "simulation time (sim.time), s");
+        let earth_rotation_rate = d.input(
+            "earth_rotation_rate",
+            "rad/s",
+            "Earth rotation rate Omega about ECEF z (sim.earth_rotation_rate), rad/s",
+        );
+        let earth_semi_major_axis = d.input(
+            "earth_semi_major_axis",
+            "m",
+            "Earth equatorial radius a, m; read in initialise (geodetic -> ECEF)",
+        );
+        let earth_flattening = d.input(
+            "earth_flattening",
+            "1",
+            "Earth flattening f (dimensionless); read in initialise (geodetic -> ECEF)",
+        );
+
+        let zeros3 = [0.0; 3];
+        let velocity_rel_body = d
+            .port(
+                "velocity_rel_body",
+                3,
+                "m/s",
+                "body",
+                "velocity relative to the Earth (d/dt of the ECEF position), body axes, m/s",
+            )
+            .state(&zeros3, ATOL_VELOCITY);
+        let geocentric_radius = d
+            .port(
+                "geocentric_radius",
+                1,
+                "m",
+                "none",
+                "distance of the CM from the Earth's centre R, m (set in initialise)",
+            )
+            .state(&[0.0], ATOL_RADIUS);
+        let geocentric_longitude = d
+            .port(
+                "geocentric_longitude",
+                1,
+                "rad",
+                "none",
+                "longitude mu, east positive, rad (atol derived from 1e-4 m over 6.4e6 m)",
+            )
+            .state(&[0.0], ATOL_ANGULAR_POSITION);
+        let geocentric_latitude = d
+            .port(
+                "geocentric_latitude",
+                1,
+                "rad",
+                "none",
+                "geocentric latitude lambda, rad (atol derived from 1e-4 m over 6.4e6 m)",
+            )
+            .state(&[0.0], ATOL_ANGULAR_POSITION);
+        let rate_inertial_body = d
+            .port(
+                "rate_inertial_body",
+                3,
+                "rad/s",
+                "body",
+                "angular velocity of the body relative to ECI (p, q, r), body axes, rad/s",
+            )
+            .state(&zeros3, ATOL_RATE);
+        let euler231 = d
+            .port(
+                "euler231",
+                3,
+                "rad",
+                "body<-local_vertical",
+                "2-3-1 Euler angles (theta, psi, phi) of the body from the geocentric local \
+                 vertical F_V (N, E, D), rad; singular at psi = +-90 deg",
+            )
+            .state(&zeros3, ATOL_EULER);
+
+        let position_ecef = d
+            .port("position_ecef", 3, "m", "ecef", "CM position, ECEF, m")
+            .output();
+        let velocity_rel_ecef = d
+            .port(
+                "velocity_rel_ecef",
+                3,
+                "m/s",
+                "ecef",
+                "velocity relative to the Earth, ECEF components, m/s",
+            )
+            .output();
+        let dcm_body_from_ecef = d
+            .port(
+                "dcm_body_from_ecef",
+                9,
+                "1",
+                "body<-ecef",
+                "direction-cosine matrix C_BE (v_body = C_BE v_ecef), row-major, dimensionless",
+            )
+            .output();
+        let position_eci = d
+            .port(
+                "position_eci",
+                3,
+                "m",
+                "eci",
+                "CM position, ECI (= ECEF at t = 0), m",
+            )
+            .output();
+        let velocity_eci = d
+            .port(
+                "velocity_eci",
+                3,
+                "m/s",
+                "eci",
+                "inertial velocity (d/dt of the ECI position), ECI components, m/s",
+            )
+            .output();
+        let rate_rel_earth_body = d
+            .port(
+                "rate_rel_earth_body",
+                3,
+                "rad/s",
+                "body",
+                "angular velocity of the body relative to the Earth (ECEF), body axes, rad/s",
+            )
+            .output();
+
+        let gravitation_ecef = d
+            .port(
+                "gravitation_ecef",
+                3,
+                "m/s^2",
+                "ecef",
+                "gravitational acceleration (attraction only, no centrifugal term), ECEF, m/s^2",
+            )
+            .stage(1)
+            .input();
+        let force_body = d
+            .port(
+                "force_body",
+                3,
+                "N",
+                "body",
+                "sum of the external forces except gravitation, body axes, N",
+            )
+            .stage(1)
+            .sum_input();
+        let moment_body = d
+            .port(
+                "moment_body",
+                3,
+                "N*m",
+                "body",
+                "sum of the external moments about the CM (no variable-mass terms), body axes, N*m",
+            )
+            .stage(1)
+            .sum_input();
+        let exhaust_tensor = d
+            .port(
+                "exhaust_tensor",
+                9,
+                "kg*m^2/s",
+                "body",
+                "sum of the motors' exhaust tensors mdot [(r.r) 1 - r r^T + J_e] about the CM, \
+                 body axes, row-major, kg*m^2/s (applied with variable_mass_moments = full)",
+            )
+            .stage(1)
+            .sum_input();
+        let mass = d
+            .port("mass", 1, "kg", "none", "vehicle mass, kg")
+            .stage(1)
+            .input();
+        let inertia = d
+            .port(
+                "inertia",
+                9,
+                "kg*m^2",
+                "body",
+                "inertia tensor about the CM, body axes, row-major, kg*m^2",
+            )
+            .stage(1)
+            .input();
+        let inertia_rate = d
+            .port(
+                "inertia_rate",
+                9,
+                "kg*m^2/s",
+                "body",
+                "d/dt of the inertia tensor seen in body axes, row-major, kg*m^2/s (applied \
+                 with variable_mass_moments = inertia_rate_only or full)",
+            )
+            .stage(1)
+            .input();
+
+        Ok(Box::new(SixDofEuler231 {
+            initial,
+            variable_mass: p.variable_mass_moments,
+            time,
+            earth_rotation_rate,
+            earth_semi_major_axis,
+            earth_flattening,
+            velocity_rel_body,
+            geocentric_radius,
+            geocentric_longitude,
+            geocentric_latitude,
+            rate_inertial_body,
+            euler231,
+            position_ecef,
+            velocity_rel_ecef,
+            dcm_body_from_ecef,
+            position_eci,
+            velocity_eci,
+            rate_rel_earth_body,
+            gravitation_ecef,
+            force_body,
+            moment_body,
+            exhaust_tensor,
+            mass,
+            inertia,
+            inertia_rate,
+        }))
+    }
+
+    fn state_of(&self, io: &Io<'_>) -> Euler231State {
+        let v = io.state(self.velocity_rel_body);
+        let w = io.state(self.rate_inertial_body);
+        let e = io.state(self.euler231);
+        Euler231State {
+            v_rel_body: Vector3::new(v[0], v[1], v[2]),
+            radius: io.state_scalar(self.geocentric_radius),
+            longitude: io.state_scalar(self.geocentric_longitude),
+            latitude: io.state_scalar(self.geocentric_latitude),
+            omega_body: Vector3::new(w[0], w[1], w[2]),
+            theta: e[0],
+            psi: e[1],
+            phi: e[2],
+        }
+    }
+
+    /// Stage 0: the kinematic outputs of the states, time and the Earth rate.
+    fn kinematics(&self, io: &mut Io<'_>) {
+        let s = self.state_of(io);
+        let t = io.scalar(self.time);
+        let omega_earth = io.scalar(self.earth_rotation_rate);
+        let c_be = dcm_body_from_ecef(&s);
+        let r = position_ecef(s.radius, s.longitude, s.latitude);
+        let v_rel = c_be.transpose() * s.v_rel_body;
+        let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
+        let c_ie = dcm_ecef_from_eci(t, omega_earth).transpose();
+        let r_eci = c_ie * r;
+        let v_eci = c_ie * (v_rel + earth_rate.cross(&r));
+        let w_rel = s.omega_body - c_be * earth_rate;
+        io.set(self.position_ecef, r.as_slice());
+        io.set(self.velocity_rel_ecef, v_rel.as_slice());
+        io.set(self.dcm_body_from_ecef, &row_major(&c_be));
+        io.set(self.position_eci, r_eci.as_slice());
+        io.set(self.velocity_eci, v_eci.as_slice());
+        io.set(self.rate_rel_earth_body, w_rel.as_slice());
+    }
+
+    /// Stage 1: the 12 state derivatives.
+    fn state_derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
+        let s = self.state_of(io);
+        if s.psi.cos().abs() < SINGULAR_COS_PSI {
+            return Err(ModelError::domain(
+                "six_dof_euler231: 2-3-1 Euler angle psi reached +-90 deg (body x axis \
+                 horizontal, pointing east or west), where the 2-3-1 angle rates are singular; \
+                 fly this trajectory with the quaternion 6-DOF model",
+            ));
+        }
+        if s.latitude.cos() < POLE_COS_LATITUDE {
+            return Err(ModelError::domain(
+                "six_dof_euler231: the vehicle is at a pole (geocentric latitude +-90 deg), \
+                 where the spherical position coordinates are singular; use the quaternion \
+                 6-DOF model",
+            ));
+        }
+        if s.radius.is_nan() || s.radius <= 0.0 {
+            return Err(ModelError::domain(
+                "six_dof_euler231: state `geocentric_radius` is not positive",
+            ));
+        }
+        let mass = io.scalar(self.mass);
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(ModelError::domain(
+                "six_dof_euler231: input `mass` must be positive and finite",
+            ));
+        }
+        let inputs = Euler231Inputs {
+            mass,
+            inertia: from_row_major(&io.matrix3(self.inertia)),
+            inertia_rate: from_row_major(&io.matrix3(self.inertia_rate)),
+            exhaust_tensor: from_row_major(&io.matrix3(self.exhaust_tensor)),
+            force_body: Vector3::from(io.vector3(self.force_body)),
+            moment_body: Vector3::from(io.vector3(self.moment_body)),
+            gravitation_ecef: Vector3::from(io.vector3(self.gravitation_ecef)),
+            omega_earth: io.scalar(self.earth_rotation_rate),
+            variable_mass: self.variable_mass,
+        };
+        let dx = euler231_eom::derivatives(&s, &inputs);
+        if !dx.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::domain(
+                "six_dof_euler231: non-finite state derivative (singular `inertia`, or a \
+                 non-finite input or state)",
+            ));
+        }
+        io.set_derivative(self.velocity_rel_body, &dx[0..3]);
+        io.set_derivative_scalar(self.geocentric_radius, dx[3]);
+        io.set_derivative_scalar(self.geocentric_longitude, dx[4]);
+        io.set_derivative_scalar(self.geocentric_latitude, dx[5]);
+        io.set_derivative(self.rate_inertial_body, &dx[6..9]);
+        io.set_derivative(self.euler231, &dx[9..12]);
+        Ok(())
+    }
+}
+
+/// Reads a host Earth constant and checks it.
+fn earth_constant(
+    io: &IoMut<'_>,
+    h: Input,
+    name: &str,
+    ok: impl Fn(f64) -> bool,
+    what: &str,
+) -> Result<f64, ModelError> {
+    let v = io.scalar(h);
+    if v.is_finite() && ok(v) {
+        Ok(v)
+    } else {
+        Err(ModelError::parameter(format!(
+            "six_dof_euler231: Earth constant `{name}` (input from sim.{name}) must be {what}, \
+             got {v}"
+        )))
+    }
+}
+
+impl Model for SixDofEuler231 {
+    fn initialise(&mut self, io: &mut IoMut<'_>) -> Result<(), ModelError> {
+        let a = earth_constant(
+            io,
+            self.earth_semi_major_axis,
+            "earth_semi_major_axis",
+            |v| v > 0.0,
+            "positive (m)",
+        )?;
+        let f = earth_constant(
+            io,
+            self.earth_flattening,
+            "earth_flattening",
+            |v| (0.0..1.0).contains(&v),
+            "in [0, 1)",
+        )?;
+        let omega_earth = earth_constant(
+            io,
+            self.earth_rotation_rate,
+            "earth_rotation_rate",
+            |_| true,
+            "finite (rad/s)",
+        )?;
+        let ic = &self.initial;
+        let ellipsoid = Ellipsoid { a, f };
+        // Below -N (1 - e^2) the inward normal has crossed the equatorial plane: not a
+        // geodetic position of this latitude.
+        let deepest = -ellipsoid.prime_vertical_radius(ic.latitude) * (1.0 - ellipsoid.e2());
+        if ic.height <= deepest {
+            return Err(ModelError::parameter(format!(
+                "parameter `geodetic_altitude` must be above -N (1 - e^2) = {deepest} m at this \
+                 latitude, got {} m",
+                ic.height
+            )));
+        }
+        let r = ellipsoid.geodetic_to_ecef(ic.latitude, ic.longitude, ic.height);
+        let body_rates = match ic.rates {
+            RatesGiven::Inertial(w) => InitialBodyRates::Inertial(w),
+            RatesGiven::RelativeToEarth(w) => InitialBodyRates::RelativeToEarth(w),
+            RatesGiven::RelativeToNed(w) => InitialBodyRates::RelativeToNed {
+                rates: w,
+                meridian_radius: ellipsoid.meridian_radius(ic.latitude),
+                prime_vertical_radius: ellipsoid.prime_vertical_radius(ic.latitude),
+                height: ic.height,
+            },
+        };
+        let s = euler231_eom::initial_state(&InitialConditions {
+            position_ecef: r,
+            geodetic_latitude: ic.latitude,
+            longitude: ic.longitude,
+            velocity_ned: ic.velocity_ned,
+            yaw: ic.yaw,
+            pitch: ic.pitch,
+            roll: ic.roll,
+            body_rates,
+            omega_earth,
+        });
+        if s.latitude.cos() < POLE_COS_LATITUDE {
+            return Err(ModelError::parameter(
+                "parameter `geodetic_latitude_deg`: the initial position is at a pole of the \
+                 spherical position coordinates; use the quaternion 6-DOF model",
+            ));
+        }
+        if s.psi.cos().abs() < SINGULAR_COS_PSI {
+            return Err(ModelError::parameter(
+                "parameter `euler321_deg`: the initial attitude has the body x axis horizontal \
+                 and pointing east or west (2-3-1 angle psi = +-90 deg), where the \
+                 six_dof_euler231 equations are singular; fly it with the quaternion 6-DOF \
+                 model",
+            ));
+        }
+        io.set_state(self.velocity_rel_body, s.v_rel_body.as_slice());
+        io.set_state(self.geocentric_radius, &[s.radius]);
+        io.set_state(self.geocentric_longitude, &[s.longitude]);
+        io.set_state(self.geocentric_latitude, &[s.latitude]);
+        io.set_state(self.rate_inertial_body, s.omega_body.as_slice());
+        io.set_state(self.euler231, &[s.theta, s.psi, s.phi]);
+        Ok(())
+    }
+
+    fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
+        match io.stage() {
+            0 => {
+                self.kinematics(io);
+                Ok(())
+            }
+            1 => self.state_derivatives(io),
+            _ => Err(ModelError::model(
+                "six_dof_euler231 has two call stages (0 and 1)",
+            )),
+        }
+    }
+}
+
+/// Parameter documentation of `six_dof_euler231`.
+const PARAMS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "geodetic_latitude_deg",
+        unit: "deg",
+        doc: "initial geodetic latitude, strictly between -90 and 90 (required)",
+    },
+    ParamDoc {
+        name: "longitude_deg",
+        unit: "deg",
+        doc: "initial longitude, east positive, in [-360, 360] (required)",
+    },
+    ParamDoc {
+        name: "geodetic_altitude",
+        unit: "m",
+        doc: "initial height above the ellipsoid of sim.earth_semi_major_axis and \
+              sim.earth_flattening (required)",
+    },
+    ParamDoc {
+        name: "velocity_rel_ned",
+        unit: "m/s",
+        doc: "initial velocity relative to the Earth, geodetic NED components [N, E, D] \
+              (required)",
+    },
+    ParamDoc {
+        name: "euler321_deg",
+        unit: "deg",
+        doc: "initial attitude [yaw, pitch, roll], 3-2-1 from geodetic NED; yaw and roll in \
+              [-360, 360], pitch in [-90, 90] (required); x horizontal east or west (2-3-1 \
+              singularity) is refused",
+    },
+    ParamDoc {
+        name: "rate_inertial_body_deg_s",
+        unit: "deg/s",
+        doc: "initial body angular velocity relative to ECI, body axes [p, q, r]; exactly one \
+              of the three rate parameters is required",
+    },
+    ParamDoc {
+        name: "rate_rel_earth_body_deg_s",
+        unit: "deg/s",
+        doc: "initial body angular velocity relative to the Earth (ECEF), body axes; the NESC \
+              \"local rates\" (no transport rate)",
+    },
+    ParamDoc {
+        name: "rate_rel_ned_body_deg_s",
+        unit: "deg/s",
+        doc: "initial body angular velocity relative to geodetic NED (Earth rate plus \
+              transport rate with the radii of curvature), body axes",
+    },
+    ParamDoc {
+        name: "variable_mass_moments",
+        unit: "1",
+        doc: "variable-mass moments: none | inertia_rate_only | full (default full: -Idot w \
+              and the exhaust tensor's jet damping)",
+    },
+];
+
+/// The `six_dof_euler231` kind.
+pub const KIND: KindInfo = KindInfo {
+    name: "six_dof_euler231",
+    doc: "The paper's 12-state 6-DOF equations of motion over a rotating ellipsoidal Earth: \
+          velocity relative to the Earth in body axes, geocentric radius, longitude and \
+          latitude, inertial body rates and 2-3-1 Euler angles from the geocentric local \
+          vertical, with the variable-mass moments. Stage 0 writes ECEF/ECI position and \
+          velocity, C_BE and the Earth-relative body rates; stage 1 writes the derivatives from \
+          gravitation (ECEF), summed forces, moments and exhaust tensors (body), mass, inertia \
+          and inertia rate. Initial conditions are geodetic (NED). Singular at 2-3-1 psi = +-90 \
+          deg (body x horizontal east or west) and at the poles: use the quaternion 6-DOF model \
+          for such flights.",
+    params: PARAMS,
+    example_params: r#"{"geodetic_latitude_deg": 0.0, "longitude_deg": 0.0, "geodetic_altitude": 9144.0, "velocity_rel_ned": [0.0, 0.0, 0.0], "euler321_deg": [0.0, 0.0, 0.0], "rate_inertial_body_deg_s": [0.0, 0.0, 0.0]}"#,
+    create: SixDofEuler231::create,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::euler321_from_dcm;
+    use crate::LIBRARY;
+    use rts_environment::geodesy::{self, Ellipsoid};
+    use rts_environment::gravity;
+    use rts_plugin_api::decl::{PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
+    use rts_plugin_api::instance::{Instance, StaticInstance};
+    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use serde_json::json;
+    use std::collections::HashMap;
+    use std::path::{Path, PathBuf};
+    use std::sync::Arc;
+
+    const FT: f64 = 0.3048;
+    const WGS84_A: f64 = 6_378_137.0;
+    const WGS84_F: f64 = 1.0 / 298.257_223_563;
+    const OMEGA: f64 = 7.292_115e-5;
+    /// GM and J2 of the core NESC sims (README: SIM 05's gravity at t = 0 gives this J2).
+    const GM: f64 = 3.986_004_418e14;
+    const J2: f64 = 1.082_629_821e-3;
+    const SLUG: f64 = 14.593_902_9;
+    const SLUG_FT2: f64 = SLUG * FT * FT;
+
+    /// A statically linked instance with named buffers, driven like the host drives it.
+    struct Harness {
+        inst: StaticInstance,
+        inputs: Vec<f64>,
+        states: Vec<f64>,
+        outputs: Vec<f64>,
+        derivatives: Vec<f64>,
+        layout: HashMap<(bool, bool, String), (usize, usize)>,
+    }
+
+    fn offsets(inst: &StaticInstance, roles: &[PortRole]) -> Vec<(String, usize, usize)> {
+        let mut at = 0;
+        let mut v = Vec::new();
+        for p in &inst.declaration().ports {
+            if roles.contains(&p.role) {
+                v.push((p.name.clone(), at, p.size as usize));
+                at += p.size as usize;
+            }
+        }
+        v
+    }
+
+    fn create(params: serde_json::Value) -> Result<Harness, ModelError> {
+        let ctx = CreateContext {
+            kind: "six_dof_euler231",
+            instance: "motion",
+            body: "vehicle",
+            params: &params,
+            logger: Logger::new("motion", Arc::new(|_, _, _| {})),
+        };
+        let inst = StaticInstance::create(&LIBRARY, &ctx)?;
+        let decl = inst.declaration().clone();
+        let mut layout = HashMap::new();
+        // key: (is_input, is_state, name); outputs are (false, false, name)
+        for (roles, key) in [
+            (&INPUT_ROLES[..], (true, false)),
+            (&STATE_ROLES[..], (false, true)),
+            (&OUTPUT_ROLES[..], (false, false)),
+        ] {
+            for (name, at, size) in offsets(&inst, roles) {
+                layout.insert((key.0, key.1, name), (at, size));
+            }
+        }
+        let mut h = Harness {
+            inputs: vec![0.0; decl.len_of(&INPUT_ROLES)],
+            states: decl
+                .ports
+                .iter()
+                .filter(|p| p.role == PortRole::State)
+                .flat_map(|p| p.initial.clone())
+                .collect(),
+            outputs: vec![0.0; decl.len_of(&OUTPUT_ROLES)],
+            derivatives: vec![f64::NAN; decl.len_of(&STATE_ROLES)],
+            inst,
+            layout,
+        };
+        h.set_input("earth_semi_major_axis", &[WGS84_A]);
+        h.set_input("earth_flattening", &[WGS84_F]);
+        h.set_input("earth_rotation_rate", &[OMEGA]);
+        Ok(h)
+    }
+
+    impl Harness {
+        fn range(&self, key: (bool, bool), name: &str) -> std::ops::Range<usize> {
+            let (at, size) = self.layout[&(key.0, key.1, name.to_string())];
+            at..at + size
+        }
+        fn set_input(&mut self, name: &str, v: &[f64]) {
+            let r = self.range((true, false), name);
+            self.inputs[r].copy_from_slice(v);
+        }
+        fn set_state(&mut self, name: &str, v: &[f64]) {
+            let r = self.range((false, true), name);
+            self.states[r].copy_from_slice(v);
+        }
+        fn state(&self, name: &str) -> &[f64] {
+            &self.states[self.range((false, true), name)]
+        }
+        fn output(&self, name: &str) -> &[f64] {
+            &self.outputs[self.range((false, false), name)]
+        }
+        fn derivative(&self, name: &str) -> &[f64] {
+            &self.derivatives[self.range((false, true), name)]
+        }
+        fn vec3(&self, name: &str) -> Vector3<f64> {
+            Vector3::from_column_slice(self.output(name))
+        }
+        fn initialise(&mut self) -> Result<(), ModelError> {
+            self.inst.initialise(Buffers {
+                time: 0.0,
+                stage: 0,
+                inputs: &self.inputs,
+                states: &mut self.states,
+                outputs: &mut self.outputs,
+                derivatives: &mut [],
+            })
+        }
+        fn call(&mut self, time: f64, stage: u32) -> Result<(), ModelError> {
+            let r = self.range((true, false), "time");
+            self.inputs[r].copy_from_slice(&[time]);
+            self.inst.derivatives(Buffers {
+                time,
+                stage,
+                inputs: &self.inputs,
+                states: &mut self.states,
+                outputs: &mut self.outputs,
+                derivatives: &mut self.derivatives,
+            })
+        }
+        /// Sphere-like vehicle: mass (kg) and isotropic or diagonal inertia (kg m^2).
+        fn set_vehicle(&mut self, mass: f64, inertia_diag: [f64; 3]) {
+            self.set_input("mass", &[mass]);
+            let [a, b, c] = inertia_diag;
+            self.set_input("inertia", &[a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, c]);
+        }
+    }
+
+    fn case_1_params() -> serde_json::Value {
+        json!({
+            "geodetic_latitude_deg": 0.0,
+            "longitude_deg": 0.0,
+            "geodetic_altitude": 30_000.0 * FT,
+            "velocity_rel_ned": [0.0, 0.0, 0.0],
+            "euler321_deg": [0.0, 0.0, 0.0],
+            "rate_inertial_body_deg_s": [0.0, 0.0, 0.0]
+        })
+    }
+
+    fn with(
+        mut params: serde_json::Value,
+        key: &str,
+        value: serde_json::Value,
+    ) -> serde_json::Value {
+        params[key] = value;
+        params
+    }
+
+    fn without(mut params: serde_json::Value, key: &str) -> serde_json::Value {
+        if let Some(o) = params.as_object_mut() {
+            o.remove(key);
+        }
+        params
+    }
+
+    fn param_error(params: serde_json::Value) -> ModelError {
+        match create(params) {
+            Ok(_) => panic!("expected a parameter error"),
+            Err(e) => {
+                assert_eq!(e.kind, ErrorKind::Parameter, "{e}");
+                e
+            }
+        }
+    }
+
+    fn max_abs(m: &Matrix3<f64>) -> f64 {
+        m.iter().fold(0.0_f64, |acc, x| acc.max(x.abs()))
+    }
+
+    #[test]
+    fn declares_the_contract_ports() {
+        let h = create(case_1_params()).unwrap();
+        let decl = h.inst.declaration();
+        use PortRole::*;
+        // (name, role, size, unit, frame, stage) from the port contract
+        let expected: &[(&str, PortRole, u32, &str, &str, u32)] = &[
+            ("time", Input, 1, "s", "none", 0),
+            ("earth_rotation_rate", Input, 1, "rad/s", "none", 0),
+            ("earth_semi_major_axis", Input, 1, "m", "none", 0),
+            ("earth_flattening", Input, 1, "1", "none", 0),
+            ("velocity_rel_body", State, 3, "m/s", "body", 0),
+            ("geocentric_radius", State, 1, "m", "none", 0),
+            ("geocentric_longitude", State, 1, "rad", "none", 0),
+            ("geocentric_latitude", State, 1, "rad", "none", 0),
+            ("rate_inertial_body", State, 3, "rad/s", "body", 0),
+            ("euler231", State, 3, "rad", "body<-local_vertical", 0),
+            ("position_ecef", Output, 3, "m", "ecef", 0),
+            ("velocity_rel_ecef", Output, 3, "m/s", "ecef", 0),
+            ("dcm_body_from_ecef", Output, 9, "1", "body<-ecef", 0),
+            ("position_eci", Output, 3, "m", "eci", 0),
+            ("velocity_eci", Output, 3, "m/s", "eci", 0),
+            ("rate_rel_earth_body", Output, 3, "rad/s", "body", 0),
+            ("gravitation_ecef", Input, 3, "m/s^2", "ecef", 1),
+            ("force_body", SumInput, 3, "N", "body", 1),
+            ("moment_body", SumInput, 3, "N*m", "body", 1),
+            ("exhaust_tensor", SumInput, 9, "kg*m^2/s", "body", 1),
+            ("mass", Input, 1, "kg", "none", 1),
+            ("inertia", Input, 9, "kg*m^2", "body", 1),
+            ("inertia_rate", Input, 9, "kg*m^2/s", "body", 1),
+        ];
+        assert_eq!(decl.ports.len(), expected.len());
+        for (p, e) in decl.ports.iter().zip(expected) {
+            let got = (
+                p.name.as_str(),
+                p.role,
+                p.size,
+                p.unit.as_str(),
+                p.frame.as_str(),
+                p.stage,
+            );
+            assert_eq!(got, *e);
+            assert!(!p.doc.is_empty());
+        }
+        assert_eq!(decl.stages(), 2);
+        // the 12 states in the order of euler231_eom::STATE_NAMES
+        assert_eq!(decl.len_of(&STATE_ROLES), crate::euler231_eom::STATE_LEN);
+        let atol: Vec<f64> = decl
+            .ports
+            .iter()
+            .filter(|p| p.role == State)
+            .map(|p| p.atol)
+            .collect();
+        assert_eq!(atol, [1e-6, 1e-4, 1e-4 / 6.4e6, 1e-4 / 6.4e6, 1e-9, 1e-9]);
+        // the example parameters create an instance (`rts plugins` lists its ports with them)
+        let example: serde_json::Value = serde_json::from_str(KIND.example_params).unwrap();
+        assert!(create(example).is_ok());
+        assert_eq!(LIBRARY.name, "dynamics");
+    }
+
+    /// NESC case 1 initial conditions: stage-0 outputs against SIM 04's first row.
+    #[test]
+    fn case_1_initial_outputs_match_nesc_sim_04() {
+        let mut h = create(case_1_params()).unwrap();
+        h.initialise().unwrap();
+        h.call(0.0, 0).unwrap();
+        let r_eci = h.vec3("position_eci");
+        let v_eci = h.vec3("velocity_eci");
+        let x_ref = 20_955_646.325_5 * FT;
+        let vy_ref = 1_528.109_829_05 * FT;
+        let x_err = (r_eci.x - x_ref).abs() / x_ref;
+        let vy_err = (v_eci.y - vy_ref).abs() / vy_ref;
+        eprintln!(
+            "case 1 t = 0: eiPosition_X {} ft (rel err {x_err:e}), eiVelocity_Y {} ft/s \
+             (rel err {vy_err:e})",
+            r_eci.x / FT,
+            v_eci.y / FT
+        );
+        // SIM 04 prints 12 significant digits (rounding 2.4e-12 and 3.3e-12 relative); the
+        // conversion itself is exact to a few ulps
+        assert!(x_err < 1e-9 && vy_err < 1e-9);
+        // on the equator at the prime meridian everything else is exactly zero
+        assert_eq!((r_eci.y, r_eci.z, v_eci.x, v_eci.z), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!(h.vec3("position_ecef"), r_eci);
+        assert_eq!(h.vec3("velocity_rel_ecef"), Vector3::zeros());
+        // body = NED = F_V at 0 N 0 E: rows N = z_E, E = y_E, D = -x_E
+        let c_be = Matrix3::from_row_slice(h.output("dcm_body_from_ecef"));
+        let expected = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+        assert!(max_abs(&(c_be - expected)) < 1e-15);
+        // zero inertial rate: relative to the Earth the body turns at -Omega about north
+        let w_rel = h.vec3("rate_rel_earth_body");
+        assert!((w_rel - Vector3::new(-OMEGA, 0.0, 0.0)).norm() < 1e-20);
+        assert_eq!(h.state("geocentric_radius"), &[WGS84_A + 30_000.0 * FT]);
+
+        // later the ECI axes have turned by Omega t relative to ECEF
+        let t = 1000.0;
+        h.call(t, 0).unwrap();
+        let r = WGS84_A + 30_000.0 * FT;
+        let (s, c) = (OMEGA * t).sin_cos();
+        let r_err = (h.vec3("position_eci") - r * Vector3::new(c, s, 0.0)).norm();
+        let v_err = (h.vec3("velocity_eci") - OMEGA * r * Vector3::new(-s, c, 0.0)).norm();
+        // a few ulps of 6.4e6 m and of 466 m/s
+        assert!(r_err < 1e-8 && v_err < 1e-12, "{r_err:e} {v_err:e}");
+    }
+
+    /// Stage 1 for a body at rest relative to the Earth under point-mass gravity, and the
+    /// force, moment and variable-mass inputs.
+    #[test]
+    fn stage_1_derivatives_at_rest_under_point_mass_gravity() {
+        let mut h = create(case_1_params()).unwrap();
+        h.initialise().unwrap();
+        h.call(0.0, 0).unwrap();
+        let r_ecef = h.vec3("position_ecef");
+        let g = gravity::point_mass_ecef(GM, &r_ecef);
+        h.set_input("gravitation_ecef", g.as_slice());
+        h.set_vehicle(SLUG, [3.6 * SLUG_FT2; 3]);
+        h.call(0.0, 1).unwrap();
+        let r = r_ecef.norm();
+        let expected = GM / (r * r) - OMEGA * OMEGA * r;
+        let dv = h.derivative("velocity_rel_body");
+        eprintln!("at rest: dV/dt = {dv:?} m/s^2, expected [0, 0, {expected}]");
+        // body axes = NED: the effective gravity points down; a few ulps of 9.77 m/s^2
+        assert!(dv[0].abs() < 1e-15 && dv[1].abs() < 1e-15);
+        assert!((dv[2] - expected).abs() < 1e-14 * expected);
+        assert_eq!(h.derivative("geocentric_radius"), &[0.0]);
+        assert_eq!(h.derivative("geocentric_longitude"), &[0.0]);
+        assert_eq!(h.derivative("geocentric_latitude"), &[0.0]);
+        assert_eq!(h.derivative("rate_inertial_body"), &[0.0; 3]);
+        // F_V turns at Omega about north relative to the non-rotating body: dphi/dt = -Omega
+        let de = h.derivative("euler231");
+        assert!(de[0] == 0.0 && de[1] == 0.0 && (de[2] + OMEGA).abs() < 1e-20);
+
+        // the summed force adds F/M and the summed moment I^-1 M (no rotation yet)
+        h.set_input("force_body", &[2.0 * SLUG, -SLUG, 0.5 * SLUG]);
+        h.set_input("moment_body", &[3.6 * SLUG_FT2, 0.0, -7.2 * SLUG_FT2]);
+        h.call(0.0, 1).unwrap();
+        let dv = h.derivative("velocity_rel_body");
+        let dw = h.derivative("rate_inertial_body");
+        // a few ulps
+        assert!((dv[0] - 2.0).abs() < 1e-14 && (dv[1] + 1.0).abs() < 1e-14);
+        assert!((dv[2] - expected - 0.5).abs() < 1e-14 * expected);
+        assert!((dw[0] - 1.0).abs() < 1e-15 && dw[1] == 0.0 && (dw[2] + 2.0).abs() < 1e-15);
+    }
+
+    /// The variable_mass_moments switch reaches the rotational equation.
+    #[test]
+    fn variable_mass_switch() {
+        let mut got = Vec::new();
+        for mode in ["none", "inertia_rate_only", "full"] {
+            let mut h =
+                create(with(case_1_params(), "variable_mass_moments", json!(mode))).unwrap();
+            h.initialise().unwrap();
+            h.set_state("rate_inertial_body", &[0.5, 0.0, 0.0]);
+            h.set_vehicle(10.0, [2.0, 3.0, 4.0]);
+            h.set_input(
+                "inertia_rate",
+                &[-0.2, 0.0, 0.0, 0.0, -0.3, 0.0, 0.0, 0.0, -0.3],
+            );
+            h.set_input(
+                "exhaust_tensor",
+                &[0.1, 0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.4],
+            );
+            h.call(0.0, 0).unwrap();
+            h.call(0.0, 1).unwrap();
+            got.push(h.derivative("rate_inertial_body")[0]);
+        }
+        // p along a principal axis: I_x dp/dt = -Idot_x p - E_x p (ulps)
+        let expected = [0.0, 0.2 * 0.5 / 2.0, (0.2 - 0.1) * 0.5 / 2.0];
+        for (g, e) in got.iter().zip(expected) {
+            assert!((g - e).abs() < 1e-16, "{got:?} vs {expected:?}");
+        }
+        let e = param_error(with(
+            case_1_params(),
+            "variable_mass_moments",
+            json!("half"),
+        ));
+        assert!(e.message.contains("variable_mass_moments"), "{e}");
+    }
+
+    /// NESC case 2 rates: inertial rates are taken as they are; the NESC "local" (Earth-
+    /// relative) rates give the same inertial rates.
+    #[test]
+    fn initial_body_rates() {
+        let params = with(
+            case_1_params(),
+            "rate_inertial_body_deg_s",
+            json!([10.0, 20.0, 30.0]),
+        );
+        let mut h = create(params.clone()).unwrap();
+        h.initialise().unwrap();
+        let w: Vec<f64> = h
+            .state("rate_inertial_body")
+            .iter()
+            .map(|x| x.to_degrees())
+            .collect();
+        // to_radians and back: an ulp
+        assert!((w[0] - 10.0).abs() < 1e-13 && (w[1] - 20.0).abs() < 1e-13);
+        assert!((w[2] - 30.0).abs() < 1e-13);
+
+        let local = with(
+            without(params, "rate_inertial_body_deg_s"),
+            "rate_rel_earth_body_deg_s",
+            json!([9.995_821_927, 20.0, 30.0]),
+        );
+        let mut h = create(local.clone()).unwrap();
+        h.initialise().unwrap();
+        let w: Vec<f64> = h
+            .state("rate_inertial_body")
+            .iter()
+            .map(|x| x.to_degrees())
+            .collect();
+        eprintln!("case 2 from local rates: inertial {w:?} deg/s");
+        // NESC's local roll rate 10 - 0.004178073 deg/s uses the workbook's Omega
+        // (7.2921130e-5 rad/s); with WGS-84's 7.292115e-5 (0.0041780741 deg/s) the inertial
+        // roll rate comes out 1.13e-9 deg/s high
+        assert!((w[0] - 10.0 - 1.132e-9).abs() < 1e-12, "{w:?}");
+        assert!((w[1] - 20.0).abs() < 1e-13 && (w[2] - 30.0).abs() < 1e-13);
+        h.call(0.0, 0).unwrap();
+        let w_rel = h.vec3("rate_rel_earth_body").map(f64::to_degrees);
+        assert!((w_rel - Vector3::new(9.995_821_927, 20.0, 30.0)).norm() < 1e-13);
+
+        // relative to NED at rest = relative to the Earth (no transport rate)
+        let ned = with(
+            without(local, "rate_rel_earth_body_deg_s"),
+            "rate_rel_ned_body_deg_s",
+            json!([9.995_821_927, 20.0, 30.0]),
+        );
+        let mut h2 = create(ned).unwrap();
+        h2.initialise().unwrap();
+        for (a, b) in h2
+            .state("rate_inertial_body")
+            .iter()
+            .zip(h.state("rate_inertial_body"))
+        {
+            assert!((a - b).abs() < 1e-17);
+        }
+    }
+
+    #[test]
+    fn initial_state_at_a_general_position() {
+        // 45 N 30 E, 1 km, moving and pitched: the stage-0 outputs reproduce the inputs
+        let params = json!({
+            "geodetic_latitude_deg": 45.0,
+            "longitude_deg": 30.0,
+            "geodetic_altitude": 1000.0,
+            "velocity_rel_ned": [120.0, -80.0, -300.0],
+            "euler321_deg": [60.0, 20.0, -30.0],
+            "rate_rel_earth_body_deg_s": [1.0, -2.0, 3.0]
+        });
+        let mut h = create(params).unwrap();
+        h.initialise().unwrap();
+        h.call(0.0, 0).unwrap();
+        let (lat, lon) = (45f64.to_radians(), 30f64.to_radians());
+        let wgs84 = Ellipsoid::WGS84;
+        let r_err = (h.vec3("position_ecef") - wgs84.geodetic_to_ecef(lat, lon, 1000.0)).norm();
+        let c_ne = geodesy::dcm_ned_from_ecef(lat, lon);
+        let v_ned = c_ne * h.vec3("velocity_rel_ecef");
+        let v_err = (v_ned - Vector3::new(120.0, -80.0, -300.0)).norm();
+        let c_bn = Matrix3::from_row_slice(h.output("dcm_body_from_ecef")) * c_ne.transpose();
+        let (y, p, r) = euler321_from_dcm(&c_bn);
+        let a_err =
+            (Vector3::new(y, p, r).map(f64::to_degrees) - Vector3::new(60.0, 20.0, -30.0)).amax();
+        let w_err = (h.vec3("rate_rel_earth_body").map(f64::to_degrees)
+            - Vector3::new(1.0, -2.0, 3.0))
+        .norm();
+        eprintln!("general IC: r {r_err:e} m, v {v_err:e} m/s, angles {a_err:e} deg, w {w_err:e}");
+        // ulps of 6.4e6 m, of 350 m/s, of angles (rad -> deg), of rates
+        assert!(r_err < 1e-8 && v_err < 1e-12 && a_err < 1e-12 && w_err < 1e-14);
+        // the geocentric latitude state differs from the geodetic latitude by ~0.19 deg here
+        let lambda = h.state("geocentric_latitude")[0].to_degrees();
+        assert!((45.0 - lambda - 0.1924).abs() < 1e-3, "{lambda}");
+    }
+
+    #[test]
+    fn singular_attitude_is_a_domain_error() {
+        let mut h = create(case_1_params()).unwrap();
+        h.initialise().unwrap();
+        h.set_vehicle(1.0, [1.0; 3]);
+        h.set_state("velocity_rel_body", &[10.0, 20.0, 30.0]);
+        h.set_state("rate_inertial_body", &[0.1, 0.2, 0.3]);
+        for psi in [
+            std::f64::consts::FRAC_PI_2,
+            -std::f64::consts::FRAC_PI_2,
+            3.0 * std::f64::consts::FRAC_PI_2,
+            std::f64::consts::FRAC_PI_2 + 5e-10,
+        ] {
+            h.derivatives.fill(0.0);
+            h.set_state("euler231", &[0.3, psi, -0.2]);
+            h.call(0.0, 0).unwrap();
+            let e = h.call(0.0, 1).unwrap_err();
+            assert_eq!(e.kind, ErrorKind::Domain);
+            assert!(
+                e.message.contains("psi") && e.message.contains("quaternion"),
+                "{e}"
+            );
+            // nothing written: no NaN reaches the integrator
+            assert!(h.derivatives.iter().all(|d| *d == 0.0));
+        }
+        // just outside the threshold the derivatives are finite (and large)
+        h.set_state("euler231", &[0.3, std::f64::consts::FRAC_PI_2 - 1e-8, -0.2]);
+        h.call(0.0, 1).unwrap();
+        assert!(h.derivatives.iter().all(|d| d.is_finite()));
+        assert!(h.derivative("euler231")[0].abs() > 1e6);
+
+        // a pole, a singular inertia and a zero mass are domain errors too
+        h.set_state("euler231", &[0.3, 0.1, -0.2]);
+        h.set_state("geocentric_latitude", &[std::f64::consts::FRAC_PI_2]);
+        let e = h.call(0.0, 1).unwrap_err();
+        assert!(
+            e.kind == ErrorKind::Domain && e.message.contains("pole"),
+            "{e}"
+        );
+        h.set_state("geocentric_latitude", &[0.1]);
+        h.set_vehicle(1.0, [1.0, 0.0, 1.0]);
+        let e = h.call(0.0, 1).unwrap_err();
+        assert!(
+            e.kind == ErrorKind::Domain && e.message.contains("inertia"),
+            "{e}"
+        );
+        h.set_vehicle(0.0, [1.0; 3]);
+        let e = h.call(0.0, 1).unwrap_err();
+        assert!(
+            e.kind == ErrorKind::Domain && e.message.contains("mass"),
+            "{e}"
+        );
+        let e = h.call(0.0, 2).unwrap_err();
+        assert!(e.message.contains("stages"), "{e}");
+    }
+
+    #[test]
+    fn initialise_refuses_the_singular_attitude_of_nesc_case_9() {
+        let params = json!({
+            "geodetic_latitude_deg": 0.0,
+            "longitude_deg": 0.0,
+            "geodetic_altitude": 0.0,
+            "velocity_rel_ned": [0.0, 1000.0 * FT, -1000.0 * FT],
+            "euler321_deg": [90.0, 0.0, 0.0],
+            "rate_rel_earth_body_deg_s": [0.0, 0.0, 0.0]
+        });
+        let mut h = create(params).unwrap();
+        let e = h.initialise().unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Parameter);
+        assert!(
+            e.message.contains("euler321_deg") && e.message.contains("quaternion"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn parameter_errors_name_the_parameter() {
+        let p = case_1_params();
+        let cases: Vec<(serde_json::Value, &[&str])> = vec![
+            (
+                without(p.clone(), "geodetic_altitude"),
+                &["geodetic_altitude"],
+            ),
+            (with(p.clone(), "altitude", json!(1.0)), &["altitude"]),
+            (
+                with(p.clone(), "euler321_deg", json!([1.0, 2.0])),
+                &["euler321_deg"],
+            ),
+            (
+                with(p.clone(), "longitude_deg", json!("east")),
+                &["longitude_deg"],
+            ),
+            (
+                with(p.clone(), "geodetic_latitude_deg", json!(90.0)),
+                &["geodetic_latitude_deg"],
+            ),
+            (
+                with(p.clone(), "geodetic_latitude_deg", json!(-95.0)),
+                &["geodetic_latitude_deg"],
+            ),
+            (
+                with(p.clone(), "longitude_deg", json!(400.0)),
+                &["longitude_deg"],
+            ),
+            (
+                with(p.clone(), "euler321_deg", json!([0.0, 91.0, 0.0])),
+                &["euler321_deg", "pitch"],
+            ),
+            (
+                with(
+                    p.clone(),
+                    "rate_rel_earth_body_deg_s",
+                    json!([0.0, 0.0, 0.0]),
+                ),
+                &[
+                    "rate_inertial_body_deg_s",
+                    "rate_rel_earth_body_deg_s",
+                    "exactly one",
+                ],
+            ),
+            (
+                without(p.clone(), "rate_inertial_body_deg_s"),
+                &["exactly one", "none"],
+            ),
+            (json!([1, 2]), &["JSON object"]),
+        ];
+        for (params, words) in cases {
+            let e = param_error(params.clone());
+            eprintln!("{e}");
+            for w in words {
+                assert!(e.message.contains(w), "{params}: `{e}` lacks `{w}`");
+            }
+        }
+        // Earth constants are checked in initialise
+        for (name, value) in [
+            ("earth_semi_major_axis", 0.0),
+            ("earth_flattening", 1.0),
+            ("earth_rotation_rate", f64::NAN),
+        ] {
+            let mut h = create(case_1_params()).unwrap();
+            h.set_input(name, &[value]);
+            let e = h.initialise().unwrap_err();
+            assert!(
+                e.kind == ErrorKind::Parameter && e.message.contains(name),
+                "{e}"
+            );
+        }
+        let mut h = create(with(case_1_params(), "geodetic_altitude", json!(-7e6))).unwrap();
+        let e = h.initialise().unwrap_err();
+        assert!(e.message.contains("geodetic_altitude"), "{e}");
+    }
+
+    // ----- NESC check-cases 1 and 2 flown through the model with RK4 -----
+
+    /// The shared data directory: `RTS_SHARED_DIR`, or `../../../shared` from this crate.
+    fn shared_dir() -> PathBuf {
+        let dir = std::env::var_os("RTS_SHARED_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
+        assert!(
+            dir.is_dir(),
+            "shared data directory {} not found (set RTS_SHARED_DIR)",
+            dir.display()
+        );
+        dir
+    }
+
+    /// A NESC CSV: column name -> values at the 0.1 s marks (index = round(10 t)).
+    fn read_nesc(case_dir: &str, file: &str) -> HashMap<String, Vec<f64>> {
+        let path = shared_dir()
+            .join("reference/nesc")
+            .join(case_dir)
+            .join(file);
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or_else(|| panic!("{} is empty", path.display()))
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let mut columns: HashMap<String, Vec<f64>> = HashMap::new();
+        for line in lines.filter(|l| !l.trim().is_empty()) {
+            let values: Vec<f64> = line
+                .split(',')
+                .map(|s| s.trim().parse().unwrap_or(f64::NAN))
+                .collect();
+            // times carry float32 noise (1e-6 s at 30 s); 100 Hz rows are 0.1 tenth apart
+            let tenths = values[0] * 10.0;
+            if (tenths - tenths.round()).abs() > 1e-3 {
+                continue; // 100 Hz files: keep the 0.1 s marks
+            }
+            let mark = tenths.round() as usize;
+            for (name, v) in header.iter().zip(&values) {
+                // first occurrence wins (sim_05 repeats feVelocity_ft_s_Z at the end)
+                let col = columns.entry(name.clone()).or_default();
+                if col.len() == mark {
+                    col.push(*v);
+                }
+            }
+        }
+        for (name, col) in &columns {
+            assert_eq!(col.len(), 301, "{}: column {name}", path.display());
+        }
+        columns
+    }
+
+    /// The quantities NESC reports, from the model's stage-0 outputs and states.
+    struct Row {
+        altitude_ft: f64,
+        longitude_deg: f64,
+        latitude_deg: f64,
+        v_ned_ft_s: Vector3<f64>,
+        ypr_deg: Vector3<f64>,
+        rates_deg_s: Vector3<f64>,
+    }
+
+    fn nesc_row(h: &Harness) -> Row {
+        let g = Ellipsoid::WGS84.ecef_to_geodetic(&h.vec3("position_ecef"));
+        let c_ne = geodesy::dcm_ned_from_ecef(g.latitude, g.longitude);
+        let c_bn = Matrix3::from_row_slice(h.output("dcm_body_from_ecef")) * c_ne.transpose();
+        let (y, p, r) = euler321_from_dcm(&c_bn);
+        Row {
+            altitude_ft: g.height / FT,
+            longitude_deg: g.longitude.to_degrees(),
+            latitude_deg: g.latitude.to_degrees(),
+            v_ned_ft_s: c_ne * h.vec3("velocity_rel_ecef") / FT,
+            ypr_deg: Vector3::new(y, p, r).map(f64::to_degrees),
+            rates_deg_s: Vector3::from_column_slice(h.state("rate_inertial_body"))
+                .map(f64::to_degrees),
+        }
+    }
+
+    /// One host-like derivative evaluation: stage 0, the Earth model (J2 gravitation of the
+    /// core sims' constants), stage 1.
+    fn evaluate(h: &mut Harness, t: f64, x: &[f64]) -> Vec<f64> {
+        h.states.copy_from_slice(x);
+        h.call(t, 0).unwrap();
+        let g = gravity::j2_ecef(GM, WGS84_A, J2, &h.vec3("position_ecef"));
+        h.set_input("gravitation_ecef", g.as_slice());
+        h.call(t, 1).unwrap();
+        h.derivatives.clone()
+    }
+
+    /// Fly 30 s with classical RK4 at `step` s, calling `each` at every 0.1 s mark.
+    fn fly(h: &mut Harness, step: f64, mut each: impl FnMut(usize, &Harness)) {
+        let per_mark = (0.1 / step).round() as usize;
+        let mut x = h.states.clone();
+        h.states.copy_from_slice(&x);
+        h.call(0.0, 0).unwrap();
+        each(0, h);
+        for mark in 1..=300 {
+            for k in 0..per_mark {
+                let t = ((mark - 1) * per_mark + k) as f64 * step;
+                let k1 = evaluate(h, t, &x);
+                let y: Vec<f64> = x.iter().zip(&k1).map(|(a, b)| a + 0.5 * step * b).collect();
+                let k2 = evaluate(h, t + 0.5 * step, &y);
+                let y: Vec<f64> = x.iter().zip(&k2).map(|(a, b)| a + 0.5 * step * b).collect();
+                let k3 = evaluate(h, t + 0.5 * step, &y);
+                let y: Vec<f64> = x.iter().zip(&k3).map(|(a, b)| a + step * b).collect();
+                let k4 = evaluate(h, t + step, &y);
+                for i in 0..x.len() {
+                    x[i] += step / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            h.states.copy_from_slice(&x);
+            h.call(mark as f64 * 0.1, 0).unwrap();
+            each(mark, h);
+        }
+    }
+
+    fn wrap_deg(a: f64) -> f64 {
+        (a + 180.0).rem_euclid(360.0) - 180.0
+    }
+
+    /// NESC case 1 (dragless sphere over the rotating WGS-84 ellipsoid with J2) against the
+    /// mean of SIMs 04, 05, 06 at every 0.1 s mark.
+    #[test]
+    fn nesc_case_1_flown_through_the_model() {
+        let sims: Vec<_> = [
+            "Atmos_01_sim_04.csv",
+            "Atmos_01_sim_05.csv",
+            "Atmos_01_sim_06.csv",
+        ]
+        .iter()
+        .map(|f| read_nesc("Atmos_01_DroppedSphere", f))
+        .collect();
+        let mean =
+            |name: &str, i: usize| sims.iter().map(|s| s[name][i]).sum::<f64>() / sims.len() as f64;
+        let mut h = create(case_1_params()).unwrap();
+        h.set_vehicle(SLUG, [3.6 * SLUG_FT2; 3]);
+        h.initialise().unwrap();
+        let (mut e_alt, mut e_v, mut e_ang, mut e_lon) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+        fly(&mut h, 0.01, |i, h| {
+            let row = nesc_row(h);
+            e_alt = e_alt.max((row.altitude_ft - mean("altitudeMsl_ft", i)).abs());
+            for (k, c) in ["X", "Y", "Z"].iter().enumerate() {
+                let r = mean(&format!("feVelocity_ft_s_{c}"), i);
+                e_v = e_v.max((row.v_ned_ft_s[k] - r).abs());
+            }
+            for (k, c) in ["Yaw", "Pitch", "Roll"].iter().enumerate() {
+                let r = mean(&format!("eulerAngle_deg_{c}"), i);
+                e_ang = e_ang.max(wrap_deg(row.ypr_deg[k] - r).abs());
+            }
+            e_lon = e_lon.max((row.longitude_deg - mean("longitude_deg", i)).abs());
+            e_lon = e_lon.max((row.latitude_deg - mean("latitude_deg", i)).abs());
+            assert!(row.rates_deg_s.norm() == 0.0);
+        });
+        eprintln!(
+            "NESC case 1 vs mean(04, 05, 06), 0-30 s: altitude {e_alt:e} ft, NED velocity \
+             {e_v:e} ft/s, Euler {e_ang:e} deg, lat/lon {e_lon:e} deg"
+        );
+        // the brief's accuracy targets; the core sims spread 3e-6 ft, 4.7e-9 ft/s, 9e-13 deg
+        // (README) and RK4 at 0.01 s is exact to ~1e-12 on this smooth 30 s fall
+        assert!(e_alt < 1e-4 && e_v < 1e-6 && e_ang < 1e-7 && e_lon < 1e-7);
+    }
+
+    /// NESC case 2 (torque-free tumbling brick) against SIM 04 (README: SIMs 01 and 04 match
+    /// an independent torque-free solution to 3e-9 deg).
+    #[test]
+    fn nesc_case_2_flown_through_the_model() {
+        let sim = read_nesc("Atmos_02_TumblingBrickNoDamping", "Atmos_02_sim_04.csv");
+        let params = with(
+            case_1_params(),
+            "rate_inertial_body_deg_s",
+            json!([10.0, 20.0, 30.0]),
+        );
+        let mut h = create(params).unwrap();
+        h.set_vehicle(
+            0.155_404_754 * SLUG,
+            [
+                0.001_894_22 * SLUG_FT2,
+                0.006_211_019 * SLUG_FT2,
+                0.007_194_665 * SLUG_FT2,
+            ],
+        );
+        h.initialise().unwrap();
+        let (mut e_alt, mut e_v, mut e_ang, mut e_rate) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+        fly(&mut h, 0.0025, |i, h| {
+            let row = nesc_row(h);
+            e_alt = e_alt.max((row.altitude_ft - sim["altitudeMsl_ft"][i]).abs());
+            for (k, c) in ["X", "Y", "Z"].iter().enumerate() {
+                let r = sim[&format!("feVelocity_ft_s_{c}")][i];
+                e_v = e_v.max((row.v_ned_ft_s[k] - r).abs());
+            }
+            for (k, c) in ["Yaw", "Pitch", "Roll"].iter().enumerate() {
+                let r = sim[&format!("eulerAngle_deg_{c}")][i];
+                e_ang = e_ang.max(wrap_deg(row.ypr_deg[k] - r).abs());
+            }
+            for (k, c) in ["Roll", "Pitch", "Yaw"].iter().enumerate() {
+                let r = sim[&format!("bodyAngularRateWrtEi_deg_s_{c}")][i];
+                e_rate = e_rate.max((row.rates_deg_s[k] - r).abs());
+            }
+        });
+        eprintln!(
+            "NESC case 2 vs SIM 04, 0-30 s: altitude {e_alt:e} ft, NED velocity {e_v:e} ft/s, \
+             Euler {e_ang:e} deg, rates {e_rate:e} deg/s"
+        );
+        // SIM 04 prints 12 significant digits: 1e-10 deg of -56 deg, 1e-8 ft of 2e4 ft;
+        // the brief's targets 1e-4 ft, 1e-6 ft/s, 1e-7 deg
+        assert!(e_alt < 1e-4 && e_v < 1e-6 && e_ang < 1e-7 && e_rate < 1e-7);
+    }
+}
