@@ -13,6 +13,7 @@ pub mod instance;
 pub mod io;
 pub mod model;
 mod panic_hook;
+pub mod params;
 
 pub use decl::{Declaration, Declarer, Direction, Input, Output, PortDecl, PortRole, State};
 pub use error::{ErrorKind, ModelError};

@@ -120,9 +120,22 @@ pub struct CreateContext<'a> {
 
 impl CreateContext<'_> {
     /// Deserialize the parameters into `T` (use `#[serde(deny_unknown_fields)]` on `T`), with
-    /// an error naming the offending field.
+    /// an error naming the offending field, also for a value of the wrong type.
     pub fn params<T: DeserializeOwned>(&self) -> Result<T, ModelError> {
-        T::deserialize(self.params).map_err(|e| ModelError::parameter(e.to_string()))
+        if !self.params.is_object() {
+            return Err(ModelError::parameter(format!(
+                "the params of kind `{}` must be a JSON object, got {}",
+                self.kind, self.params
+            )));
+        }
+        serde_path_to_error::deserialize(self.params).map_err(|e| {
+            let path = e.path().to_string();
+            if path == "." {
+                ModelError::parameter(e.inner().to_string())
+            } else {
+                ModelError::parameter(format!("parameter `{path}`: {}", e.inner()))
+            }
+        })
     }
 }
 

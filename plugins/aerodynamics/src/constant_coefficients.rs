@@ -15,7 +15,7 @@ use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc,
 };
 
-use crate::params::Params;
+use rts_plugin_api::params::Params;
 
 /// Default floor of the airspeed in the non-dimensional rates, m/s (0.5 ft/s, as NESC).
 pub const DEFAULT_MIN_AIRSPEED: f64 = 0.1524;

@@ -2,7 +2,6 @@
 //! exported as the library `aerodynamics`.
 
 pub mod constant_coefficients;
-mod params;
 
 use rts_plugin_api::Library;
 

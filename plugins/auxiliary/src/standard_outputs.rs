@@ -186,23 +186,6 @@ struct Params {
     nesc_columns: bool,
 }
 
-/// Parse the parameters; a value of the wrong type is reported with its parameter's name
-/// (serde names missing and unknown fields, but not a field whose value has the wrong type).
-fn parse_params(ctx: &CreateContext<'_>) -> Result<Params, ModelError> {
-    ctx.params::<Params>().map_err(|e| {
-        let Some(object) = ctx.params.as_object() else {
-            return ModelError::parameter(format!(
-                "standard_outputs parameters must be a JSON object: {}",
-                e.message
-            ));
-        };
-        match object.get("nesc_columns").map(bool::deserialize) {
-            Some(Err(why)) => ModelError::parameter(format!("parameter `nesc_columns`: {why}")),
-            _ => e,
-        }
-    })
-}
-
 /// The inputs of the NESC columns that the SI set does not need.
 struct NescInputs {
     temperature: Input,
@@ -246,7 +229,7 @@ fn from_row_major(v: &[f64; 9]) -> Matrix3<f64> {
 impl StandardOutputs {
     /// Constructor of the kind: parse the parameters, declare the ports.
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
-        let p = parse_params(ctx)?;
+        let p: Params = ctx.params()?;
         let v3 = |d: &mut Declarer, name: &str, unit: &str, frame: &str, doc: &str| {
             d.port(name, 3, unit, frame, doc).input()
         };

@@ -48,7 +48,6 @@ use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
 };
-use serde::de::DeserializeOwned;
 use serde::Deserialize;
 
 use crate::euler231_eom::{
@@ -95,44 +94,6 @@ struct Params {
     rate_rel_ned_body_deg_s: Option<[f64; 3]>,
     #[serde(default)]
     variable_mass_moments: VariableMassMoments,
-}
-
-/// Checks that a JSON value deserializes as `T` (to name the parameter whose value is wrong:
-/// serde names missing and unknown fields but not a field whose value has the wrong type).
-fn probe<T: DeserializeOwned>(v: &serde_json::Value) -> Result<(), String> {
-    T::deserialize(v).map(|_| ()).map_err(|e| e.to_string())
-}
-
-type Probe = fn(&serde_json::Value) -> Result<(), String>;
-
-const PROBES: [(&str, Probe); 9] = [
-    ("geodetic_latitude_deg", probe::<f64>),
-    ("longitude_deg", probe::<f64>),
-    ("geodetic_altitude", probe::<f64>),
-    ("velocity_rel_ned", probe::<[f64; 3]>),
-    ("euler321_deg", probe::<[f64; 3]>),
-    ("rate_inertial_body_deg_s", probe::<Option<[f64; 3]>>),
-    ("rate_rel_earth_body_deg_s", probe::<Option<[f64; 3]>>),
-    ("rate_rel_ned_body_deg_s", probe::<Option<[f64; 3]>>),
-    ("variable_mass_moments", probe::<VariableMassMoments>),
-];
-
-/// Parse the parameters; a value of the wrong type is reported with its parameter's name.
-fn parse_params(ctx: &CreateContext<'_>) -> Result<Params, ModelError> {
-    ctx.params::<Params>().map_err(|e| {
-        let Some(object) = ctx.params.as_object() else {
-            return ModelError::parameter(format!(
-                "six_dof_euler231 parameters must be a JSON object: {}",
-                e.message
-            ));
-        };
-        for (name, check) in PROBES {
-            if let Some(Err(why)) = object.get(name).map(check) {
-                return ModelError::parameter(format!("parameter `{name}`: {why}"));
-            }
-        }
-        e
-    })
 }
 
 fn check_finite(name: &str, values: &[f64]) -> Result<(), ModelError> {
@@ -301,7 +262,7 @@ fn from_row_major(v: &[f64; 9]) -> Matrix3<f64> {
 impl SixDofEuler231 {
     /// Constructor of the kind: parse and check the parameters, declare the ports.
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
-        let p = parse_params(ctx)?;
+        let p: Params = ctx.params()?;
         let initial = Initial::from_params(&p)?;
 
         let time = d.input("time", "s", "simulation time (sim.time), s");

@@ -7,8 +7,8 @@
 
 use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
 
-use crate::params::Params;
 use crate::us76::us76;
+use rts_plugin_api::params::Params;
 
 /// The kind `us76`.
 pub const US76: KindInfo = KindInfo {

@@ -22,7 +22,7 @@ use rts_plugin_api::{
 
 use crate::geodesy::{dcm_ned_from_ecef, Ellipsoid};
 use crate::gravity;
-use crate::params::Params;
+use rts_plugin_api::params::Params;
 
 /// Which gravitation (and which constants) an Earth model uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -8,7 +8,6 @@ pub mod atmosphere;
 pub mod earth;
 pub mod geodesy;
 pub mod gravity;
-mod params;
 pub mod us76;
 
 use rts_plugin_api::Library;

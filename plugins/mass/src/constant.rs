@@ -5,7 +5,7 @@ use rts_plugin_api::{
     CreateContext, Declarer, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
 };
 
-use crate::params::Params;
+use rts_plugin_api::params::Params;
 
 /// Relative tolerance of the symmetry check: |I_ij - I_ji| <= SYMMETRY_RTOL * max |I_kl|.
 pub const SYMMETRY_RTOL: f64 = 1e-12;

@@ -1,7 +1,6 @@
 //! rts mass models: the kind `constant_mass` ([`constant`]), exported as the library `mass`.
 
 pub mod constant;
-mod params;
 
 use rts_plugin_api::Library;
 

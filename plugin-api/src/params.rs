@@ -1,26 +1,22 @@
-//! Reading a kind's `params` object with errors that name the parameter.
-//!
-//! `CreateContext::params` deserializes a whole struct, and serde_json's errors for a value of
-//! the wrong type do not say which key held it ("invalid type: string, expected f64"). This
-//! reader takes one key at a time, so every error names its parameter, and it refuses keys
-//! the kind does not document.
+//! Reading a kind's `params` object key by key, checked against the kind's documented
+//! parameters: every error names its parameter, and a key the kind does not document is
+//! refused (so the documentation `rts plugins` prints cannot drift from what the kind reads).
+//! The alternative, [`CreateContext::params`](crate::CreateContext::params), deserializes a
+//! whole `deny_unknown_fields` struct.
 
-use rts_plugin_api::{ModelError, ParamDoc};
+use crate::error::ModelError;
+use crate::model::ParamDoc;
 use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
 /// The `params` object of one instance, checked against the kind's documented parameters.
-pub(crate) struct Params<'a> {
+pub struct Params<'a> {
     map: Option<&'a Map<String, Value>>,
 }
 
 impl<'a> Params<'a> {
     /// Accept `value` (an object, or null for none) if all its keys are among `known`.
-    pub(crate) fn new(
-        value: &'a Value,
-        kind: &str,
-        known: &[ParamDoc],
-    ) -> Result<Self, ModelError> {
+    pub fn new(value: &'a Value, kind: &str, known: &[ParamDoc]) -> Result<Self, ModelError> {
         let map = match value {
             Value::Object(map) => map,
             Value::Null => return Ok(Params { map: None }),
@@ -45,11 +41,7 @@ impl<'a> Params<'a> {
     }
 
     /// The value of `name`, or `None` if it is absent or null.
-    #[allow(dead_code)] // the environment kinds take no parameters yet
-    pub(crate) fn optional<T: DeserializeOwned>(
-        &self,
-        name: &str,
-    ) -> Result<Option<T>, ModelError> {
+    pub fn optional<T: DeserializeOwned>(&self, name: &str) -> Result<Option<T>, ModelError> {
         match self.map.and_then(|m| m.get(name)) {
             None | Some(Value::Null) => Ok(None),
             Some(v) => T::deserialize(v)
@@ -59,8 +51,7 @@ impl<'a> Params<'a> {
     }
 
     /// The value of `name`, which must be present.
-    #[allow(dead_code)] // the environment kinds take no parameters yet
-    pub(crate) fn required<T: DeserializeOwned>(&self, name: &str) -> Result<T, ModelError> {
+    pub fn required<T: DeserializeOwned>(&self, name: &str) -> Result<T, ModelError> {
         self.optional(name)?
             .ok_or_else(|| ModelError::parameter(format!("missing required parameter `{name}`")))
     }
