@@ -19,7 +19,7 @@ use rts_tests::{expect_exit, fixture, read_summary, run_rts, workspace_root, Tab
 static BUILD: Mutex<()> = Mutex::new(());
 
 /// The source of a plugin library with one kind, `linear_growth`: y' = rate.
-const LINEAR_GROWTH_RS: &str = r#"//! An rts plugin built outside the workspace: kind `linear_growth`, dy/dt = rate.
+const LINEAR_GROWTH_RS: &str = r##"//! An rts plugin built outside the workspace: kind `linear_growth`, dy/dt = rate.
 
 use rts_plugin_api::{
     CreateContext, Declarer, Io, KindInfo, Library, Model, ModelError, ParamDoc, State,
@@ -69,7 +69,7 @@ pub static LIBRARY: Library = Library {
 };
 
 rts_plugin_api::export_library!(LIBRARY);
-"#;
+"##;
 
 /// The lines of section `[section]` of the workspace's Cargo.toml as (key, value) pairs.
 fn workspace_section(section: &str) -> Vec<(String, String)> {
@@ -209,9 +209,7 @@ fn standalone_manifest(manifest: &str, version: &str) -> String {
             let value = match section.as_str() {
                 "package" if key == "version" => format!("\"{version}\""),
                 "package" => workspace_value("workspace.package", key),
-                s if s.ends_with("dependencies") => {
-                    workspace_value("workspace.dependencies", key)
-                }
+                s if s.ends_with("dependencies") => workspace_value("workspace.dependencies", key),
                 s => panic!("`{key}.workspace = true` in unexpected section [{s}]"),
             };
             out.push_str(&format!("{key} = {value}\n"));
@@ -276,7 +274,9 @@ fn plugin_built_outside_the_workspace_is_loaded_from_a_plugin_dir() {
 #[test]
 fn plugin_built_against_another_plugin_api_version_is_refused() {
     let src = TempDir::new("external-old-api");
-    let api_src = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("plugin-api");
+    let api_src = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("plugin-api");
     let api = src.path().join("plugin-api");
     copy_tree(&api_src, &api);
     let manifest = std::fs::read_to_string(api.join("Cargo.toml")).unwrap();

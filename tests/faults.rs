@@ -194,7 +194,7 @@ fn nan_output_at_every_trial_stage_is_retried_down_to_h_min_then_reported() {
     assert!(
         error.ends_with(
             "body `vehicle`: `bad.value` is not finite (NaN) (the step was retried down to \
-             h = 0.000000001 s)"
+             h = 1e-9 s)"
         ),
         "{error}"
     );
@@ -246,7 +246,10 @@ fn domain_error_on_the_solution_ends_the_run_at_the_boundary() {
          input `x` = "
     );
     assert!(error.starts_with(&rest), "{error}");
-    assert!(error.ends_with(" is above the bound 2"), "{error}");
+    assert!(
+        error.ends_with(" is above the bound 2 (the step was retried down to h = 1e-9 s)"),
+        "{error}"
+    );
     assert_eq!(body(&read_summary(out_dir.path()))["status"], "failed");
 }
 
@@ -283,9 +286,8 @@ fn crossing_ends_the_phase_at_the_analytic_time() {
 }
 
 #[test]
-#[ignore = "host bug: a crossing inside the first step of a phase is missed when dopri5 \
-            estimates its initial step (run.rs reads the condition's previous value after \
-            stepper.start, whose last evaluation is the Euler trial point of the estimate)"]
+/// Regression: the condition's value at phase entry was read after `stepper.start`, whose
+/// initial-step estimate leaves the store at a trial point, so this crossing was missed.
 fn crossing_inside_the_first_step_is_located() {
     // x = e^(-t) crosses 0.998 at ln(1 / 0.998) s = 2.0 ms, inside the first step (about
     // 4 ms); the initial-step estimate evaluates the models at x = 0.99, past the threshold.
@@ -299,6 +301,26 @@ fn crossing_inside_the_first_step_is_located() {
         (ev[0].1 - exact).abs() < 1e-9,
         "crossing at {} s, exact {exact} s",
         ev[0].1
+    );
+}
+
+#[test]
+/// Regression: the same bug reported this crossing at the phase start.
+fn either_crossing_just_after_the_first_step_is_not_reported_early() {
+    // x = e^(-t) crosses 0.995 at ln(1 / 0.995) s = 5.0 ms, after the first step (about
+    // 4 ms); the initial-step estimate evaluates the models at x = 0.99, below the threshold,
+    // and the run then ends the phase at t = 4e-16 s with x = 1.
+    let out_dir = TempDir::new("crossing-first-step-either");
+    let out = run_fixture("crossing_first_step_either.json", out_dir.path());
+    expect_exit(&out, 0);
+    let ev = events(&read_summary(out_dir.path()));
+    let exact = (1.0_f64 / 0.995).ln();
+    assert_eq!(ev[0].0, "phase:decay");
+    assert!(
+        (ev[0].1 - exact).abs() < 1e-9,
+        "crossing at {} s (x = {}), exact {exact} s",
+        ev[0].1,
+        ev[0].2
     );
 }
 

@@ -163,7 +163,7 @@ struct Worst {
 }
 
 fn update(w: &mut (f64, f64), dev: f64, t: f64) {
-    if !(dev <= w.0) {
+    if dev.is_nan() || dev > w.0 {
         *w = (dev, t);
     }
 }
@@ -248,26 +248,26 @@ fn check(case: &Case) {
         worst.rate_deg_s.1
     );
     let mut failures = Vec::new();
-    if !(worst.altitude_ft.0 <= case.altitude_ft) {
+    if worst.altitude_ft.0.is_nan() || worst.altitude_ft.0 > case.altitude_ft {
         failures.push(format!(
             "altitude {:e} ft > {:e}",
             worst.altitude_ft.0, case.altitude_ft
         ));
     }
-    if !(worst.velocity_ft_s.0 <= case.velocity_ft_s) {
+    if worst.velocity_ft_s.0.is_nan() || worst.velocity_ft_s.0 > case.velocity_ft_s {
         failures.push(format!(
             "velocity {:e} ft/s > {:e}",
             worst.velocity_ft_s.0, case.velocity_ft_s
         ));
     }
-    if !(worst.attitude_deg.0 <= case.attitude_deg) {
+    if worst.attitude_deg.0.is_nan() || worst.attitude_deg.0 > case.attitude_deg {
         failures.push(format!(
             "attitude {:e} deg > {:e}",
             worst.attitude_deg.0, case.attitude_deg
         ));
     }
     if let Some(tol) = case.rate_deg_s {
-        if !(worst.rate_deg_s.0 <= tol) {
+        if worst.rate_deg_s.0.is_nan() || worst.rate_deg_s.0 > tol {
             failures.push(format!(
                 "body rates {:e} deg/s > {tol:e}",
                 worst.rate_deg_s.0

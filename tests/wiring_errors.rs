@@ -73,7 +73,7 @@ fn size_mismatch_names_reader_source_and_sizes() {
         wiring_problems("wiring_size_mismatch.json"),
         [
             "`g.value` (size 1, unit 1, frame none) cannot read `src.value` (size 3, unit 1, \
-          frame none): size differ"
+          frame none): size differs"
         ]
     );
 }
@@ -84,7 +84,7 @@ fn unit_mismatch_names_reader_source_and_units() {
         wiring_problems("wiring_unit_mismatch.json"),
         [
             "`g.value` (size 1, unit s, frame none) cannot read `src.value` (size 1, unit m, \
-          frame none): unit differ"
+          frame none): unit differs"
         ]
     );
 }
@@ -95,7 +95,7 @@ fn frame_mismatch_names_reader_source_and_frames() {
         wiring_problems("wiring_frame_mismatch.json"),
         [
             "`g.value` (size 3, unit m, frame ned) cannot read `src.value` (size 3, unit m, \
-          frame body): frame differ"
+          frame body): frame differs"
         ]
     );
 }
@@ -127,7 +127,7 @@ fn several_wiring_errors_are_reported_together() {
             "input `g2.level` in phase `first`: `level` has several writers (c1.level, \
              c2.level); connect it explicitly in \"connect\"",
             "`g3.speed` (size 1, unit m, frame none) cannot read `c3.speed` (size 1, unit m/s, \
-             frame none): unit differ",
+             frame none): unit differs",
             "phase `second` names unknown model `gian`",
         ]
     );

@@ -142,7 +142,7 @@ pub enum WiringProblem {
         phase: String,
     },
     /// Size, unit or frame differ between an input and its source (or between contributions).
-    #[error("`{input}` ({input_desc}) cannot read `{source_name}` ({source_desc}): {what} differ")]
+    #[error("`{input}` ({input_desc}) cannot read `{source_name}` ({source_desc}): {what}")]
     Mismatch {
         /// Reader.
         input: String,
@@ -152,7 +152,7 @@ pub enum WiringProblem {
         source_name: String,
         /// Source's size/unit/frame.
         source_desc: String,
-        /// `size`, `unit` or `frame`.
+        /// What differs: `size differs`, `unit and frame differ`.
         what: String,
     },
     /// A dependency cycle, as a path.

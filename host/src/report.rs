@@ -164,7 +164,7 @@ pub fn graph_dot(p: &Prepared) -> String {
                         node_label(body, Node::Call(j, v.stage.min(body.layouts[j].stages - 1))),
                         "solid",
                     ),
-                    Producer::State(j) => (body.layouts[j].name.clone(), "dashed"),
+                    Producer::State(j) => (node_label(body, Node::Call(j, 0)), "dashed"),
                     Producer::Sum(a) => (body.accumulators[a].name.clone(), "solid"),
                     Producer::Host => continue,
                 };

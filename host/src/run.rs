@@ -348,6 +348,24 @@ fn integrator_error(
 ) -> RunError {
     match e {
         IntegratorError::NonFinite { source, h, .. } => match source {
+            RunError::Model {
+                body,
+                instance,
+                call,
+                time,
+                mut error,
+            } => {
+                error
+                    .message
+                    .push_str(&format!(" (the step was retried down to h = {h:e} s)"));
+                RunError::Model {
+                    body,
+                    instance,
+                    call,
+                    time,
+                    error,
+                }
+            }
             RunError::NonFinite {
                 body,
                 variable,
@@ -359,7 +377,7 @@ fn integrator_error(
                 variable,
                 value,
                 time,
-                context: format!("{context} (the step was retried down to h = {h} s)"),
+                context: format!("{context} (the step was retried down to h = {h:e} s)"),
             },
             other => other,
         },
@@ -543,10 +561,11 @@ fn fly(
                 break;
             }
             if restart {
+                // The store holds the state at t here; `start` leaves it at a trial point.
+                g_prev = crossing.map(|(s, v, _)| condition_value(ev, s, v));
                 stepper
                     .start(&mut System { evaluator: ev }, *t, y)
                     .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
-                g_prev = crossing.map(|(s, v, _)| condition_value(ev, s, v));
                 restart = false;
             }
             let t_prev = *t;

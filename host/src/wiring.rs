@@ -524,10 +524,10 @@ fn mismatch(sa: usize, ua: &str, fa: &str, sb: usize, ub: &str, fb: &str) -> Opt
     if fa != fb {
         what.push("frame");
     }
-    if what.is_empty() {
-        None
-    } else {
-        Some(what.join(" and "))
+    match what.len() {
+        0 => None,
+        1 => Some(format!("{} differs", what[0])),
+        _ => Some(format!("{} differ", what.join(" and "))),
     }
 }
 
