@@ -387,3 +387,34 @@ fn output_folder_that_cannot_be_created_exits_7() {
         "{error}"
     );
 }
+
+#[test]
+fn discrete_model_samples_at_its_period_and_holds_between_samples() {
+    // x = e^(-t); `hold` samples x at 0, 0.25, 0.5, 0.75, 1 s and holds it; `twice` reads the
+    // held value. Between samples the held value is e^(-0.25 k) exactly up to the integration
+    // error of x (rtol 1e-10: 1e-9 covers it), and the integrator stops at every sample.
+    let out_dir = TempDir::new("sample-hold");
+    let out = run_fixture("sample_hold.json", out_dir.path());
+    expect_exit(&out, 0);
+    let csv = Table::read(&out_dir.path().join("vehicle.csv"));
+    let times = column(&csv, "sim.time [s]");
+    let held = column(&csv, "hold.held [1]");
+    let twice = column(&csv, "twice.scaled [1]");
+    assert_eq!(times.len(), 21, "{times:?}");
+    for ((t, h), d) in times.iter().zip(&held).zip(&twice) {
+        let sample = (t / 0.25 + 1e-9).floor() * 0.25;
+        let expected = (-sample).exp();
+        assert!(
+            (h - expected).abs() < 1e-9,
+            "held({t}) = {h}, expected {expected}"
+        );
+        assert!((d - 2.0 * h).abs() < 1e-15, "twice({t}) = {d}");
+    }
+    let steps = read_summary(out_dir.path())["bodies"][0]["stats"]["steps"]
+        .as_u64()
+        .unwrap();
+    assert!(
+        steps >= 4,
+        "the integration stops at every sample ({steps} steps)"
+    );
+}

@@ -600,7 +600,17 @@ fn fly(
             ev.step_accepted(t_new, dydt)?;
             ev.evaluate(t_new, y, dydt)?;
             progress.extrema.update(&ev.store);
-            write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
+            // A row at a sample time shows the values after that sample's update.
+            let sample_now = Progress::same_time(t_new, clock.next_tick(ev));
+            write_grid_rows(
+                progress,
+                &stepper,
+                ev,
+                &mut y_event,
+                dydt,
+                t_new,
+                !sample_now,
+            )?;
             ev.evaluate(t_new, y, dydt)?;
             *t = t_new;
             if *t >= t_end {
@@ -608,9 +618,12 @@ fn fly(
             }
             if clock.run_due(ev, *t, y, dydt)? {
                 restart = true;
+                write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
+                ev.evaluate(t_new, y, dydt)?;
             }
         }
         add_stats(stats, stepper.stats());
+        clock.run_due(ev, *t, y, dydt)?;
         progress.row(&ev.store)?;
         let event_name = format!("phase:{phase_name}");
         events.push(EventRecord {

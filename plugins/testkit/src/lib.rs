@@ -19,6 +19,7 @@ pub mod constant;
 pub mod exponential;
 pub mod faults;
 pub mod gain;
+pub mod sample_hold;
 mod shape;
 
 use rts_plugin_api::Library;
@@ -34,6 +35,7 @@ pub static LIBRARY: Library = Library {
         faults::PANIC_AFTER,
         faults::NAN_AFTER,
         faults::DOMAIN_ABOVE,
+        sample_hold::SAMPLE_HOLD,
     ],
 };
 
