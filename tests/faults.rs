@@ -418,3 +418,17 @@ fn discrete_model_samples_at_its_period_and_holds_between_samples() {
         "the integration stops at every sample ({steps} steps)"
     );
 }
+
+#[test]
+fn initial_input_hands_a_state_over_to_the_next_phase() {
+    // `second.start` reads `first.x`, whose model is disabled in phase two: the value is the
+    // one at the end of phase one, e^(-1); then x2 = e^(-1) e^(-2 (t - 1)). rtol 1e-12: the
+    // comparison at 1e-10 leaves two orders of margin.
+    let out_dir = TempDir::new("handover");
+    let out = run_fixture("handover.json", out_dir.path());
+    expect_exit(&out, 0);
+    let b = &read_summary(out_dir.path())["bodies"][0];
+    let x2 = b["final_states"]["second.x"][0].as_f64().unwrap();
+    let exact = (-1.0_f64).exp() * (-2.0_f64).exp();
+    assert!((x2 - exact).abs() < 1e-10, "x2(2) = {x2}, exact {exact}");
+}

@@ -67,6 +67,8 @@ pub struct InputPort {
     pub stage: u32,
     /// Reads `sum.<port>` by default.
     pub sum: bool,
+    /// Read only in `initialise`: no ordering edge, source may be disabled in the phase.
+    pub initial: bool,
     /// Unit, frame (for checks).
     pub unit: String,
     /// Frame.
@@ -293,17 +295,19 @@ pub fn wire(
         }
         let mut inputs = Vec::new();
         let mut n_inputs = 0;
-        for p in decl
-            .ports
-            .iter()
-            .filter(|p| matches!(p.role, PortRole::Input | PortRole::SumInput))
-        {
+        for p in decl.ports.iter().filter(|p| {
+            matches!(
+                p.role,
+                PortRole::Input | PortRole::SumInput | PortRole::InitialInput
+            )
+        }) {
             inputs.push(InputPort {
                 port: p.name.clone(),
                 offset: n_inputs,
                 size: p.size as usize,
                 stage: p.stage,
                 sum: p.role == PortRole::SumInput,
+                initial: p.role == PortRole::InitialInput,
                 unit: p.unit.clone(),
                 frame: p.frame.clone(),
             });
@@ -652,6 +656,7 @@ impl Ctx<'_> {
                 }
                 let to = Node::Call(i, ip.stage.min(l.stages - 1));
                 let from = match v.producer {
+                    _ if ip.initial => None,
                     Producer::Output(j) => Some(Node::Call(j, v.stage)),
                     Producer::Sum(a) => Some(Node::Sum(a)),
                     Producer::State(_) | Producer::Host => None,
@@ -825,7 +830,7 @@ impl Ctx<'_> {
                 });
                 return None;
             };
-            if !self.producer_enabled(self.variables[k].producer, enabled) {
+            if !ip.initial && !self.producer_enabled(self.variables[k].producer, enabled) {
                 problems.push(WiringProblem::SourceDisabled {
                     input: key.to_string(),
                     source_name: source.clone(),
@@ -845,7 +850,9 @@ impl Ctx<'_> {
             .enumerate()
             .filter(|(_, v)| v.port == ip.port && v.role != PortRole::Contribution)
             .filter(|(_, v)| match v.producer {
-                Producer::Output(j) | Producer::State(j) => j != reader && enabled[j],
+                Producer::Output(j) | Producer::State(j) => {
+                    j != reader && (enabled[j] || ip.initial)
+                }
                 Producer::Host => true,
                 Producer::Sum(_) => false,
             })

@@ -17,6 +17,11 @@ pub enum PortRole {
     Input,
     /// An input bound to a summed quantity `sum.<name>` (zero when nothing contributes).
     SumInput,
+    /// An input read only by `initialise`: it adds no ordering edge, and its source may be a
+    /// model that is not enabled in the phase (it then reads the value that model last
+    /// computed, i.e. at the end of the previous phase). Used to hand a state over between
+    /// models, e.g. from the rail launcher to free flight.
+    InitialInput,
     /// A value the model computes.
     Output,
     /// A continuous state integrated by the host; the model writes its time derivative.
@@ -97,7 +102,8 @@ impl Declaration {
 }
 
 /// Roles stored in the input buffer.
-pub const INPUT_ROLES: [PortRole; 2] = [PortRole::Input, PortRole::SumInput];
+pub const INPUT_ROLES: [PortRole; 3] =
+    [PortRole::Input, PortRole::SumInput, PortRole::InitialInput];
 /// Roles stored in the output buffer.
 pub const OUTPUT_ROLES: [PortRole; 3] = [PortRole::Output, PortRole::Contribution, PortRole::Event];
 /// Roles stored in the state buffer.
@@ -256,6 +262,12 @@ impl PortSpec<'_> {
     /// Finish as an input bound to the summed quantity `sum.<name>`.
     pub fn sum_input(mut self) -> Input {
         self.port.role = PortRole::SumInput;
+        self.finish_input()
+    }
+
+    /// Finish as an input read only in `initialise` (see [`PortRole::InitialInput`]).
+    pub fn initial_input(mut self) -> Input {
+        self.port.role = PortRole::InitialInput;
         self.finish_input()
     }
 

@@ -3,7 +3,7 @@
 //! closed form (a crossing of `threshold` at t0 + ln(initial / threshold) / rate).
 
 use rts_plugin_api::{
-    CreateContext, Declarer, Io, KindInfo, Model, ModelError, Output, ParamDoc, State,
+    CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
 };
 use serde::Deserialize;
 
@@ -24,6 +24,12 @@ const PARAMS: &[ParamDoc] = &[
         name: "atol",
         unit: "1",
         doc: "default absolute tolerance of x (default 1e-12)",
+    },
+    ParamDoc {
+        name: "initial_from",
+        unit: "1",
+        doc: "if true, x starts from the initial input `start` when the model is first \
+              enabled (a hand-over), instead of `initial` (default false)",
     },
     ParamDoc {
         name: "output_name",
@@ -52,6 +58,8 @@ struct Params {
     atol: f64,
     #[serde(default = "value")]
     output_name: String,
+    #[serde(default)]
+    initial_from: bool,
 }
 
 fn default_atol() -> f64 {
@@ -63,6 +71,7 @@ pub struct Exponential {
     x: State,
     value: Output,
     rate: f64,
+    start: Option<Input>,
 }
 
 impl Exponential {
@@ -83,15 +92,34 @@ impl Exponential {
         let value = d
             .port(&p.output_name, 1, "1", "none", "x, repeated as an output")
             .output();
+        let start = p.initial_from.then(|| {
+            d.port(
+                "start",
+                1,
+                "1",
+                "none",
+                "initial value of x, read when first enabled",
+            )
+            .initial_input()
+        });
         Ok(Box::new(Exponential {
             x,
             value,
             rate: p.rate,
+            start,
         }))
     }
 }
 
 impl Model for Exponential {
+    fn initialise(&mut self, io: &mut IoMut<'_>) -> Result<(), ModelError> {
+        if let Some(start) = self.start {
+            let x0 = io.scalar(start);
+            io.set_state(self.x, &[x0]);
+        }
+        Ok(())
+    }
+
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let x = io.state_scalar(self.x);
         io.set_scalar(self.value, x);
