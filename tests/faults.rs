@@ -432,3 +432,36 @@ fn initial_input_hands_a_state_over_to_the_next_phase() {
     let exact = (-1.0_f64).exp() * (-2.0_f64).exp();
     assert!((x2 - exact).abs() < 1e-10, "x2(2) = {x2}, exact {exact}");
 }
+
+#[test]
+fn convergence_rerun_reports_the_change_of_every_summary_figure() {
+    // The crossing fixture (x = 2 e^(-t/2) down through 0.25) flown at rtol 1e-12 and again
+    // at 1e-13: the event time and the final state move by far less than 1e-9, and both
+    // runs' figures are listed.
+    let out_dir = TempDir::new("convergence");
+    plugin_library("testkit");
+    let out = run_rts([
+        "--plugin-dir".as_ref(),
+        plugin_dir().as_os_str(),
+        "run".as_ref(),
+        fixture("crossing.json").as_os_str(),
+        "-o".as_ref(),
+        out_dir.path().as_os_str(),
+        "--convergence".as_ref(),
+    ]);
+    expect_exit(&out, 0);
+    let text = std::fs::read_to_string(out_dir.path().join("convergence.json")).unwrap();
+    let figures: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let figures = figures.as_array().unwrap();
+    let event = figures
+        .iter()
+        .find(|f| f["name"] == "vehicle.event.phase:decay.time")
+        .unwrap();
+    assert!((event["nominal"].as_f64().unwrap() - 8.0_f64.ln() / 0.5).abs() < 1e-9);
+    assert!(event["change"].as_f64().unwrap() < 1e-9, "{event}");
+    assert!(figures
+        .iter()
+        .any(|f| f["name"] == "vehicle.final.decay.x[0]"));
+    assert!(out_dir.path().join("convergence/vehicle.csv").is_file());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("vehicle.final.decay.x[0]"));
+}

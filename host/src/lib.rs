@@ -2,6 +2,7 @@
 //! model's ports to slots of one flat store, and integrates the flight phase by phase.
 
 pub mod config;
+pub mod convergence;
 pub mod engine;
 pub mod error;
 pub mod integrator;

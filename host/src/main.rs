@@ -29,6 +29,11 @@ enum Command {
         /// Output folder (default: out/<model file stem>).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Fly again with the relative tolerance and every absolute tolerance divided by 10
+        /// (into <output>/convergence) and report the change of every summary figure
+        /// (also written to <output>/convergence.json).
+        #[arg(long)]
+        convergence: bool,
     },
     /// Load and wire a flight model without flying it: print the call order and every
     /// default connection; exit 0 only if the model would run.
@@ -59,12 +64,32 @@ fn prepare(model: &Path, plugin_path: &PluginPath) -> Result<run::Prepared, Host
 fn execute(cli: Cli) -> Result<(), HostError> {
     let plugin_path = PluginPath::from_env(&cli.plugin_dirs);
     match cli.command {
-        Command::Run { model, output } => {
+        Command::Run {
+            model,
+            output,
+            convergence,
+        } => {
             let prepared = prepare(&model, &plugin_path)?;
             eprint!("{}", report::libraries(&prepared));
             let out = output
                 .unwrap_or_else(|| Path::new("out").join(model.file_stem().unwrap_or_default()));
             let summary = run::run(prepared, &out)?;
+            if convergence {
+                let mut refined = prepare(&model, &plugin_path)?;
+                rts_host::convergence::tighten(&mut refined);
+                let refined = run::run(refined, &out.join("convergence"))?;
+                let figures = rts_host::convergence::compare(&summary, &refined);
+                print!("{}", rts_host::convergence::text(&figures));
+                let path = out.join("convergence.json");
+                let json = serde_json::to_string_pretty(&figures).unwrap_or_default();
+                std::fs::write(&path, json + "\n").map_err(|e| {
+                    rts_host::error::RunError::Output {
+                        path: path.clone(),
+                        message: e.to_string(),
+                    }
+                })?;
+                eprintln!("convergence report: {}", path.display());
+            }
             for b in &summary.bodies {
                 eprintln!(
                     "body {}: {} at t = {} s after {} steps ({} rejected), {} evaluations; wrote {}",
