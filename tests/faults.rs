@@ -465,3 +465,29 @@ fn convergence_rerun_reports_the_change_of_every_summary_figure() {
     assert!(out_dir.path().join("convergence/vehicle.csv").is_file());
     assert!(String::from_utf8_lossy(&out.stdout).contains("vehicle.final.decay.x[0]"));
 }
+
+#[test]
+fn plugins_lists_libraries_kinds_parameters_and_ports() {
+    let out = run_rts([
+        "--plugin-dir".as_ref(),
+        plugin_dir().as_os_str(),
+        "plugins".as_ref(),
+    ]);
+    expect_exit(&out, 0);
+    let text = String::from_utf8_lossy(&out.stdout);
+    for expected in [
+        "environment 0.1.0 (plugin-api 0.1.0) at ",
+        "  kind us76: ",
+        "    Output density (1 x [kg/m^3], frame none): ",
+        "  kind six_dof_euler231: ",
+        "    param geodetic_altitude [m]: ",
+        "    State velocity_rel_body (3 x [m/s], frame body): ",
+        "    Input gravitation_ecef (3 x [m/s^2], frame ecef, stage 1): ",
+        "  kind sample_hold: ",
+    ] {
+        assert!(
+            text.contains(expected),
+            "`{expected}` missing from:\n{text}"
+        );
+    }
+}
