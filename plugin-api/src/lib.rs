@@ -14,6 +14,7 @@ pub mod io;
 pub mod model;
 mod panic_hook;
 pub mod params;
+pub mod testing;
 
 pub use decl::{Declaration, Declarer, Direction, Input, Output, PortDecl, PortRole, State};
 pub use error::{ErrorKind, ModelError};
