@@ -1,15 +1,19 @@
-//! rts aerodynamics models: the kind `constant_coefficients` ([`constant_coefficients`]),
-//! exported as the library `aerodynamics`.
+//! rts aerodynamics models: the kinds `constant_coefficients` ([`constant_coefficients`]) and
+//! `air_data` ([`air_data`]), exported as the library `aerodynamics`.
 
+pub mod air_data;
 pub mod constant_coefficients;
 
 use rts_plugin_api::Library;
 
-/// The `aerodynamics` plugin library: aerodynamic forces and moments on a body.
+/// The `aerodynamics` plugin library: aerodynamic forces and moments on a body, and air data.
 pub static LIBRARY: Library = Library {
     name: "aerodynamics",
     version: env!("CARGO_PKG_VERSION"),
-    kinds: &[constant_coefficients::CONSTANT_COEFFICIENTS],
+    kinds: &[
+        constant_coefficients::CONSTANT_COEFFICIENTS,
+        air_data::AIR_DATA,
+    ],
 };
 
 #[cfg(test)]

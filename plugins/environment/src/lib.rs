@@ -1,22 +1,29 @@
 //! rts environment models.
 //!
 //! The pure math ([`us76`], [`geodesy`], [`gravity`]) and the model kinds built on it:
-//! `wgs84_j2` and `spherical_earth` ([`earth`]) and `us76` ([`atmosphere`]), exported as the
-//! library `environment`.
+//! `wgs84_j2` and `spherical_earth` ([`earth`]), `us76` ([`atmosphere`]) and `wind_profile` and
+//! `still_air` ([`wind`]), exported as the library `environment`.
 
 pub mod atmosphere;
 pub mod earth;
 pub mod geodesy;
 pub mod gravity;
 pub mod us76;
+pub mod wind;
 
 use rts_plugin_api::Library;
 
-/// The `environment` plugin library: Earth models and the standard atmosphere.
+/// The `environment` plugin library: Earth models, the standard atmosphere and wind.
 pub static LIBRARY: Library = Library {
     name: "environment",
     version: env!("CARGO_PKG_VERSION"),
-    kinds: &[earth::WGS84_J2, earth::SPHERICAL_EARTH, atmosphere::US76],
+    kinds: &[
+        earth::WGS84_J2,
+        earth::SPHERICAL_EARTH,
+        atmosphere::US76,
+        wind::WIND_PROFILE,
+        wind::STILL_AIR,
+    ],
 };
 
 #[cfg(test)]
