@@ -43,7 +43,7 @@ pub fn validation(p: &Prepared) -> String {
     let mut s = libraries(p);
     for (body, _) in &p.bodies {
         let _ = writeln!(s, "body {}: {} states", body.name, body.n_states);
-        for (i, l) in body.layouts.iter().enumerate() {
+        for l in &body.layouts {
             let _ = writeln!(
                 s,
                 "  model {} (kind {}): {} inputs, {} outputs, {} states, {} stage(s)",
@@ -65,7 +65,6 @@ pub fn validation(p: &Prepared) -> String {
                     .count(),
                 l.stages
             );
-            let _ = i;
         }
         for a in &body.accumulators {
             let contributors: Vec<&str> = a

@@ -465,8 +465,8 @@ pub fn wire(
     };
     let mut plans = Vec::new();
     let mut defaults = Vec::new();
-    for (k, phase) in phases.iter().enumerate() {
-        match ctx.plan_phase(k, phase, &mut defaults) {
+    for phase in phases {
+        match ctx.plan_phase(phase, &mut defaults) {
             Ok(plan) => plans.push(plan),
             Err(mut p) => problems.append(&mut p),
         }
@@ -574,7 +574,6 @@ impl Ctx<'_> {
 
     fn plan_phase(
         &self,
-        index: usize,
         phase: &PhaseSpec,
         defaults: &mut Vec<DefaultConnection>,
     ) -> Result<PhasePlan, Vec<WiringProblem>> {
@@ -768,7 +767,6 @@ impl Ctx<'_> {
                 }
             }
         }
-        let _ = index;
         if !problems.is_empty() {
             return Err(problems);
         }
@@ -993,14 +991,7 @@ fn cycles(
                     break;
                 }
                 let mut text = ctx.node_name(cycle[0].0);
-                for (n, via) in cycle
-                    .iter()
-                    .skip(1)
-                    .chain(std::iter::once(&(cycle[0].0, String::new())))
-                {
-                    let label = &path[path.iter().position(|(m, _)| m == n).unwrap_or(0)].1;
-                    let _ = label;
-                    let _ = via;
+                for (n, _) in cycle.iter().skip(1).chain(std::iter::once(&cycle[0])) {
                     text.push_str(&format!(" -> {}", ctx.node_name(*n)));
                 }
                 let vias: Vec<&str> = cycle.iter().map(|(_, v)| v.as_str()).collect();
