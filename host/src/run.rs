@@ -602,7 +602,8 @@ fn fly(
             progress.extrema.update(&ev.store);
             // A row at a sample time shows the values after that sample's update.
             let sample_now = Progress::same_time(t_new, clock.next_tick(ev));
-            write_grid_rows(
+            // Rows leave the store at their own times: evaluate at t_new again after any.
+            if write_grid_rows(
                 progress,
                 &stepper,
                 ev,
@@ -610,16 +611,18 @@ fn fly(
                 dydt,
                 t_new,
                 !sample_now,
-            )?;
-            ev.evaluate(t_new, y, dydt)?;
+            )? {
+                ev.evaluate(t_new, y, dydt)?;
+            }
             *t = t_new;
             if *t >= t_end {
                 break;
             }
             if clock.run_due(ev, *t, y, dydt)? {
                 restart = true;
-                write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)?;
-                ev.evaluate(t_new, y, dydt)?;
+                if write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)? {
+                    ev.evaluate(t_new, y, dydt)?;
+                }
             }
         }
         add_stats(stats, stepper.stats());
@@ -717,7 +720,8 @@ fn write_grid_rows(
     dydt: &mut [f64],
     t_to: f64,
     inclusive: bool,
-) -> Result<(), RunError> {
+) -> Result<bool, RunError> {
+    let mut wrote = false;
     loop {
         let tg = progress.grid_time();
         let before_end = if inclusive {
@@ -726,7 +730,7 @@ fn write_grid_rows(
             tg < t_to && !Progress::same_time(tg, t_to)
         };
         if !before_end {
-            return Ok(());
+            return Ok(wrote);
         }
         let tg = if Progress::same_time(tg, t_to) {
             t_to
@@ -736,6 +740,7 @@ fn write_grid_rows(
         stepper.dense(tg, y_row);
         ev.evaluate(tg, y_row, dydt)?;
         progress.row(&ev.store)?;
+        wrote = true;
         if progress.grid_time() <= tg {
             progress.next_row += 1;
         }
