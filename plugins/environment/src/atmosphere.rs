@@ -2,22 +2,29 @@
 //!
 //! The standard tabulates against geometric altitude above mean sea level; the model feeds it
 //! the geodetic altitude (height above the ellipsoid), as the NESC check-case simulations do.
-//! Outside the closed form's range (-1 km to 86 km) it returns a domain error, so that the host
+//! Outside the standard's range (-1 km to 1000 km) it returns a domain error, so that the host
 //! rejects the trial step (an impact overshoot below -1 km) and retries with a smaller one.
+//! Above 86 km the standard defines no speed of sound or viscosity: both are held at their
+//! 86 km values (molecular-scale temperature 186.945908 K, a = 274.096254 m/s), so that Mach
+//! stays finite; see [`crate::us76::AtmosphereState`].
 
 use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
 
-use crate::us76::us76;
+use crate::us76::{prepare, us76};
 use rts_plugin_api::params::Params;
 
 /// The kind `us76`.
 pub const US76: KindInfo = KindInfo {
     name: "us76",
-    doc: "U.S. Standard Atmosphere 1976 (closed form, -1 km to 86 km) at the geodetic altitude \
-          taken as geometric altitude above mean sea level: kinetic temperature, pressure, \
-          density, speed of sound and dynamic viscosity (the last two from the molecular-scale \
-          temperature, as the standard's tables). Outside -1 km..86 km it returns a domain \
-          error (the host rejects the trial step). No parameters.",
+    doc: "U.S. Standard Atmosphere 1976, -1 km to 1000 km (closed form to 86 km, the \
+          standard's species diffusion equations above), at the geodetic altitude taken as \
+          geometric altitude above mean sea level: kinetic temperature, pressure, density, \
+          speed of sound, dynamic viscosity, mean molecular weight and number density. Speed \
+          of sound and viscosity use the molecular-scale temperature, as the standard's \
+          tables; above 86 km, where the standard defines neither, they are held at their \
+          86 km values (T_M = 186.945908 K, a = 274.096254 m/s) so that Mach stays finite. \
+          Outside -1 km..1000 km it returns a domain error (the host rejects the trial step). \
+          No parameters.",
     params: &[],
     example_params: "{}",
     create: Us76Model::create,
@@ -31,11 +38,15 @@ pub struct Us76Model {
     density: Output,
     speed_of_sound: Output,
     viscosity: Output,
+    molecular_weight: Output,
+    number_density: Output,
 }
 
 impl Us76Model {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         Params::new(ctx.params, "us76", &[])?;
+        // Build the table above 86 km now, not in the first derivative evaluation.
+        prepare();
         let altitude = d.input(
             "geodetic_altitude",
             "m",
@@ -47,12 +58,22 @@ impl Us76Model {
         let speed_of_sound = d.output(
             "speed_of_sound",
             "m/s",
-            "speed of sound sqrt(gamma R* T_M / M0), m/s",
+            "speed of sound sqrt(gamma R* T_M / M0), T_M held at its 86 km value above 86 km, m/s",
         );
         let viscosity = d.output(
             "dynamic_viscosity",
             "Pa*s",
-            "dynamic viscosity of air (Sutherland's law), Pa*s",
+            "dynamic viscosity of air (Sutherland's law at T_M, held above 86 km), Pa*s",
+        );
+        let molecular_weight = d.output(
+            "mean_molecular_weight",
+            "kg/mol",
+            "mean molecular weight (molar mass) of the air, kg/mol",
+        );
+        let number_density = d.output(
+            "number_density",
+            "1/m^3",
+            "number density of all gas particles p/(k T), 1/m^3",
         );
         Ok(Box::new(Us76Model {
             altitude,
@@ -61,6 +82,8 @@ impl Us76Model {
             density,
             speed_of_sound,
             viscosity,
+            molecular_weight,
+            number_density,
         }))
     }
 }
@@ -74,6 +97,8 @@ impl Model for Us76Model {
         io.set_scalar(self.density, state.density_kg_m3);
         io.set_scalar(self.speed_of_sound, state.speed_of_sound_m_s);
         io.set_scalar(self.viscosity, state.dynamic_viscosity_pa_s);
+        io.set_scalar(self.molecular_weight, state.mean_molecular_weight_kg_mol);
+        io.set_scalar(self.number_density, state.number_density_per_m3);
         Ok(())
     }
 }
@@ -99,8 +124,8 @@ mod tests {
         StaticInstance::create(&LIBRARY, &ctx).unwrap()
     }
 
-    fn evaluate(inst: &StaticInstance, h: f64) -> Result<[f64; 5], ModelError> {
-        let mut outputs = [f64::NAN; 5];
+    fn evaluate(inst: &StaticInstance, h: f64) -> Result<[f64; 7], ModelError> {
+        let mut outputs = [f64::NAN; 7];
         inst.derivatives(Buffers {
             time: 0.0,
             stage: 0,
@@ -139,16 +164,30 @@ mod tests {
                 ("density", O, 1, "kg/m^3", "none"),
                 ("speed_of_sound", O, 1, "m/s", "none"),
                 ("dynamic_viscosity", O, 1, "Pa*s", "none"),
+                ("mean_molecular_weight", O, 1, "kg/mol", "none"),
+                ("number_density", O, 1, "1/m^3", "none"),
             ]
         );
     }
 
-    /// Wiring: exactly the closed form's values (same function, same input: tolerance 0), and
+    /// Wiring: exactly the values of `us76` (same function, same input: tolerance 0), and
     /// the sea-level standard values to the digits the standard prints.
     #[test]
     fn outputs_are_the_us76_values() {
         let inst = create();
-        for h in [-1000.0, 0.0, 9144.0, 11_000.0, 47_350.0, 86_000.0] {
+        for h in [
+            -1000.0,
+            0.0,
+            9144.0,
+            11_000.0,
+            47_350.0,
+            86_000.0,
+            86_000.5,
+            100_000.0,
+            150_000.0,
+            400_000.0,
+            1_000_000.0,
+        ] {
             let out = evaluate(&inst, h).unwrap();
             let s = us76(h).unwrap();
             assert_eq!(
@@ -158,7 +197,9 @@ mod tests {
                     s.pressure_pa,
                     s.density_kg_m3,
                     s.speed_of_sound_m_s,
-                    s.dynamic_viscosity_pa_s
+                    s.dynamic_viscosity_pa_s,
+                    s.mean_molecular_weight_kg_mol,
+                    s.number_density_per_m3,
                 ],
                 "h = {h}"
             );
@@ -176,7 +217,7 @@ mod tests {
     #[test]
     fn outside_the_range_is_a_domain_error() {
         let inst = create();
-        for h in [-1000.001, -5000.0, 86_000.5, 2.0e5, f64::NAN] {
+        for h in [-1000.001, -5000.0, 1_000_000.5, 2.0e6, f64::NAN] {
             let err = evaluate(&inst, h).unwrap_err();
             assert_eq!(err.kind, ErrorKind::Domain, "h = {h}");
             assert!(err.message.contains("altitude"), "{}", err.message);
