@@ -276,12 +276,14 @@ fn crossing_ends_the_phase_at_the_analytic_time() {
         "decay.x crosses 0.25 down"
     );
     assert_eq!((ev[1].0.as_str(), ev[1].1), ("phase:after", 5.0));
-    // A row at the event, between the grid rows, and the phase index changes after it.
+    // Two rows at the event, between the grid rows: the end of the phase, then the start of
+    // the next one (its phase index).
     let csv = Table::read(&out_dir.path().join("vehicle.csv"));
     let times = column(&csv, "sim.time [s]");
     let phase = column(&csv, "sim.phase [1]");
     let k = times.iter().position(|t| *t == ev[0].1).unwrap();
-    assert!((times[k - 1] - 4.0).abs() < 1e-12 && (times[k + 1] - 4.5).abs() < 1e-12);
+    assert!((times[k - 1] - 4.0).abs() < 1e-12 && (times[k + 2] - 4.5).abs() < 1e-12);
+    assert_eq!(times[k + 1], ev[0].1);
     assert_eq!((phase[k], phase[k + 1]), (0.0, 1.0));
 }
 
@@ -346,8 +348,9 @@ fn conditions_already_true_at_phase_entry_fire_at_once() {
     assert!((ev[3].2 - exact).abs() < 1e-8, "x(1) = {}", ev[3].2);
     let csv = Table::read(&out_dir.path().join("vehicle.csv"));
     let times = column(&csv, "sim.time [s]");
-    assert_eq!(times[0], 0.25);
-    assert!(times[1] > 0.25, "{times:?}");
+    // One row at the start of each of the four phases, all at 0.25 s.
+    assert_eq!(times[..4], [0.25; 4]);
+    assert!(times[4] > 0.25, "{times:?}");
 }
 
 #[test]
@@ -490,4 +493,22 @@ fn plugins_lists_libraries_kinds_parameters_and_ports() {
             "`{expected}` missing from:\n{text}"
         );
     }
+}
+
+#[test]
+fn a_disabled_models_state_is_frozen_and_readable() {
+    // `first` is disabled in phase two: its state keeps the value at 1 s, e^(-1), which
+    // `twice` reads through an explicit connection (rtol 1e-12: 1e-10 leaves margin).
+    let out_dir = TempDir::new("frozen-state");
+    let out = run_fixture("frozen_state.json", out_dir.path());
+    expect_exit(&out, 0);
+    let csv = Table::read(&out_dir.path().join("vehicle.csv"));
+    let times = column(&csv, "sim.time [s]");
+    let x = column(&csv, "first.x [1]");
+    let scaled = column(&csv, "twice.scaled [1]");
+    let last = times.len() - 1;
+    assert_eq!(times[last], 2.0);
+    let frozen = (-1.0_f64).exp();
+    assert!((x[last] - frozen).abs() < 1e-10, "x(2) = {}", x[last]);
+    assert!((scaled[last] - 2.0 * frozen).abs() < 1e-10, "{}", scaled[last]);
 }

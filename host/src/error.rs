@@ -132,7 +132,7 @@ pub enum WiringProblem {
         writers: String,
     },
     /// The source of an input is not enabled in a phase where the reader is.
-    #[error("input `{input}` in phase `{phase}`: its source `{source_name}` is not enabled in that phase")]
+    #[error("input `{input}` in phase `{phase}`: its source `{source_name}` is not enabled in that phase (only the states of a disabled model can be read)")]
     SourceDisabled {
         /// `instance.port` of the input.
         input: String,

@@ -329,10 +329,18 @@ impl Progress {
     /// Write the row of the store's current values unless one was written at that time.
     fn row(&mut self, store: &[f64]) -> Result<(), RunError> {
         let t = store[crate::wiring::SLOT_TIME];
-        self.extrema.update(store);
         if self.csv.last_time().is_some_and(|l| Self::same_time(l, t)) {
+            self.extrema.update(store);
             return Ok(());
         }
+        self.row_always(store)
+    }
+
+    /// Write the row of the store's current values, also when a row was written at that
+    /// time: the first row of a phase repeats the event time with the values after the event.
+    fn row_always(&mut self, store: &[f64]) -> Result<(), RunError> {
+        let t = store[crate::wiring::SLOT_TIME];
+        self.extrema.update(store);
         while self.grid_time() < t || Self::same_time(self.grid_time(), t) {
             self.next_row += 1;
         }
@@ -532,7 +540,11 @@ fn fly(
         let until = ev.body.phases[k].until.clone();
         ev.initialise(*t, y, dydt)?;
         clock.run_due(ev, *t, y, dydt)?;
-        progress.row(&ev.store)?;
+        if k == 0 {
+            progress.row(&ev.store)?;
+        } else {
+            progress.row_always(&ev.store)?;
+        }
         let mut stepper = make_stepper(flight, &atol, ev.body.phases[k].h_max).map_err(|m| {
             RunError::Integrator {
                 body: body_name.clone(),

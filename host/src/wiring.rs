@@ -828,7 +828,13 @@ impl Ctx<'_> {
                 });
                 return None;
             };
-            if !ip.initial && !self.producer_enabled(self.variables[k].producer, enabled) {
+            // A disabled model's states are frozen, so reading them is well defined; its
+            // outputs are not computed, so reading them is not.
+            let frozen_state = matches!(self.variables[k].producer, Producer::State(_));
+            if !ip.initial
+                && !frozen_state
+                && !self.producer_enabled(self.variables[k].producer, enabled)
+            {
                 problems.push(WiringProblem::SourceDisabled {
                     input: key.to_string(),
                     source_name: source.clone(),

@@ -20,10 +20,21 @@
 //!   ([`euler231_eom::derivatives`], variable-mass moments per `variable_mass_moments`).
 //!
 //! # Initial conditions
-//! `initialise` converts the geodetic parameters (geodetic latitude, longitude and height, NED
-//! velocity, 3-2-1 attitude relative to geodetic NED, body rates) to the states with the Earth's
-//! `earth_semi_major_axis` and `earth_flattening` read from the host, so that the flight model's
-//! Earth constants are the only ones used.
+//! With `initial_state: "params"` (the default), `initialise` converts the geodetic parameters
+//! (geodetic latitude, longitude and height, NED velocity, 3-2-1 attitude relative to geodetic
+//! NED, body rates) to the states with the Earth's `earth_semi_major_axis` and
+//! `earth_flattening` read from the host, so that the flight model's Earth constants are the
+//! only ones used.
+//!
+//! With `initial_state: "inputs"` the model takes its initial state over from another model
+//! (the launch rail or pad, or a previous flight phase) when it is first enabled: it declares
+//! the initial inputs (read only in `initialise`, no ordering edge, source may be disabled in
+//! the phase) `initial_position_ecef` (3, m, ecef), `initial_velocity_rel_ecef` (3, m/s, ecef),
+//! `initial_dcm_body_from_ecef` (9, 1, "body<-ecef") and `initial_rate_inertial_body` (3, rad/s,
+//! body), which the flight model connects explicitly (`"motion.initial_position_ecef":
+//! "rail.position_ecef"`, ...), and sets R, mu, lambda from the position, V_rel = C_BE v_rel,
+//! C_BV = C_BE C_VE^T (2-3-1 angles) and omega from them. The geodetic parameters must then be
+//! absent. The DCM must be a rotation (orthonormal to [`DCM_ORTHONORMAL_TOL`], determinant +1).
 //!
 //! # Singularities
 //! * The 2-3-1 sequence is singular at psi = +-90 deg (body x axis horizontal, pointing east or
@@ -50,6 +61,7 @@ use rts_plugin_api::{
 };
 use serde::Deserialize;
 
+use crate::attitude::euler231_from_dcm;
 use crate::euler231_eom::{
     self, dcm_body_from_ecef, dcm_ecef_from_eci, position_ecef, Euler231Inputs, Euler231State,
     InitialBodyRates, InitialConditions, VariableMassMoments,
@@ -60,6 +72,9 @@ pub const SINGULAR_COS_PSI: f64 = 1e-9;
 /// cos(geocentric latitude) below which the longitude rate is treated as singular (a pole;
 /// about 6 mm from the spin axis at the Earth's radius).
 pub const POLE_COS_LATITUDE: f64 = 1e-9;
+
+/// Largest |C C^T - I| element accepted for `initial_dcm_body_from_ecef`.
+pub const DCM_ORTHONORMAL_TOL: f64 = 1e-9;
 
 /// Default absolute tolerance of `velocity_rel_body`, m/s.
 pub const ATOL_VELOCITY: f64 = 1e-6;
@@ -81,11 +96,18 @@ pub const ATOL_EULER: f64 = 1e-9;
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Params {
-    geodetic_latitude_deg: f64,
-    longitude_deg: f64,
-    geodetic_altitude: f64,
-    velocity_rel_ned: [f64; 3],
-    euler321_deg: [f64; 3],
+    #[serde(default)]
+    initial_state: InitialStateSource,
+    #[serde(default)]
+    geodetic_latitude_deg: Option<f64>,
+    #[serde(default)]
+    longitude_deg: Option<f64>,
+    #[serde(default)]
+    geodetic_altitude: Option<f64>,
+    #[serde(default)]
+    velocity_rel_ned: Option<[f64; 3]>,
+    #[serde(default)]
+    euler321_deg: Option<[f64; 3]>,
     #[serde(default)]
     rate_inertial_body_deg_s: Option<[f64; 3]>,
     #[serde(default)]
@@ -94,6 +116,57 @@ struct Params {
     rate_rel_ned_body_deg_s: Option<[f64; 3]>,
     #[serde(default)]
     variable_mass_moments: VariableMassMoments,
+}
+
+/// Where the initial state comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum InitialStateSource {
+    /// The geodetic parameters.
+    #[default]
+    Params,
+    /// The initial inputs (a hand-over from another model).
+    Inputs,
+}
+
+impl Params {
+    /// The names of the geodetic initial-condition parameters that are given.
+    fn given_initial_conditions(&self) -> Vec<&'static str> {
+        [
+            (
+                "geodetic_latitude_deg",
+                self.geodetic_latitude_deg.is_some(),
+            ),
+            ("longitude_deg", self.longitude_deg.is_some()),
+            ("geodetic_altitude", self.geodetic_altitude.is_some()),
+            ("velocity_rel_ned", self.velocity_rel_ned.is_some()),
+            ("euler321_deg", self.euler321_deg.is_some()),
+            (
+                "rate_inertial_body_deg_s",
+                self.rate_inertial_body_deg_s.is_some(),
+            ),
+            (
+                "rate_rel_earth_body_deg_s",
+                self.rate_rel_earth_body_deg_s.is_some(),
+            ),
+            (
+                "rate_rel_ned_body_deg_s",
+                self.rate_rel_ned_body_deg_s.is_some(),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect()
+    }
+}
+
+fn required<T: Copy>(name: &str, value: Option<T>) -> Result<T, ModelError> {
+    value.ok_or_else(|| {
+        ModelError::parameter(format!(
+            "missing required parameter `{name}` (required with initial_state = \"params\", \
+             the default)"
+        ))
+    })
 }
 
 fn check_finite(name: &str, values: &[f64]) -> Result<(), ModelError> {
@@ -139,7 +212,11 @@ struct Initial {
 
 impl Initial {
     fn from_params(p: &Params) -> Result<Self, ModelError> {
-        let lat = p.geodetic_latitude_deg;
+        let lat = required("geodetic_latitude_deg", p.geodetic_latitude_deg)?;
+        let longitude_deg = required("longitude_deg", p.longitude_deg)?;
+        let geodetic_altitude = required("geodetic_altitude", p.geodetic_altitude)?;
+        let velocity_rel_ned = required("velocity_rel_ned", p.velocity_rel_ned)?;
+        let euler321_deg = required("euler321_deg", p.euler321_deg)?;
         if !(lat.is_finite() && lat.abs() < 90.0) {
             return Err(ModelError::parameter(format!(
                 "parameter `geodetic_latitude_deg` must be strictly between -90 and 90 deg (the \
@@ -147,10 +224,10 @@ impl Initial {
                  6-DOF model there), got {lat}"
             )));
         }
-        check_range("longitude_deg", p.longitude_deg, -360.0, 360.0, "deg")?;
-        check_finite("geodetic_altitude", &[p.geodetic_altitude])?;
-        check_finite("velocity_rel_ned", &p.velocity_rel_ned)?;
-        let [yaw, pitch, roll] = p.euler321_deg;
+        check_range("longitude_deg", longitude_deg, -360.0, 360.0, "deg")?;
+        check_finite("geodetic_altitude", &[geodetic_altitude])?;
+        check_finite("velocity_rel_ned", &velocity_rel_ned)?;
+        let [yaw, pitch, roll] = euler321_deg;
         check_range("euler321_deg[0] (yaw)", yaw, -360.0, 360.0, "deg")?;
         check_range("euler321_deg[1] (pitch)", pitch, -90.0, 90.0, "deg")?;
         check_range("euler321_deg[2] (roll)", roll, -360.0, 360.0, "deg")?;
@@ -196,9 +273,9 @@ impl Initial {
         };
         Ok(Initial {
             latitude: lat.to_radians(),
-            longitude: p.longitude_deg.to_radians(),
-            height: p.geodetic_altitude,
-            velocity_ned: Vector3::from(p.velocity_rel_ned),
+            longitude: longitude_deg.to_radians(),
+            height: geodetic_altitude,
+            velocity_ned: Vector3::from(velocity_rel_ned),
             yaw: yaw.to_radians(),
             pitch: pitch.to_radians(),
             roll: roll.to_radians(),
@@ -207,9 +284,27 @@ impl Initial {
     }
 }
 
+/// The initial inputs of `initial_state: "inputs"`.
+#[derive(Clone, Copy, Debug)]
+struct InitialInputs {
+    position_ecef: Input,
+    velocity_rel_ecef: Input,
+    dcm_body_from_ecef: Input,
+    rate_inertial_body: Input,
+}
+
+/// Where `initialise` takes the initial state from.
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    /// The geodetic parameters.
+    Params(Initial),
+    /// The initial inputs.
+    Inputs(InitialInputs),
+}
+
 /// The `six_dof_euler231` model.
 pub struct SixDofEuler231 {
-    initial: Initial,
+    initial: Start,
     variable_mass: VariableMassMoments,
     // stage-0 inputs
     time: Input,
@@ -263,7 +358,26 @@ impl SixDofEuler231 {
     /// Constructor of the kind: parse and check the parameters, declare the ports.
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p: Params = ctx.params()?;
-        let initial = Initial::from_params(&p)?;
+        let initial = match p.initial_state {
+            InitialStateSource::Params => Some(Initial::from_params(&p)?),
+            InitialStateSource::Inputs => {
+                let given = p.given_initial_conditions();
+                if !given.is_empty() {
+                    return Err(ModelError::parameter(format!(
+                        "with initial_state = \"inputs\" the initial state comes from the \
+                         initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
+                         initial_dcm_body_from_ecef and initial_rate_inertial_body: remove the \
+                         parameter(s) {}",
+                        given
+                            .iter()
+                            .map(|n| format!("`{n}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+                None
+            }
+        };
 
         let time = d.input("time", "s", "simulation time (sim.time), s");
         let earth_rotation_rate = d.input(
@@ -455,6 +569,50 @@ impl SixDofEuler231 {
             .stage(1)
             .input();
 
+        let initial = match initial {
+            Some(ic) => Start::Params(ic),
+            None => Start::Inputs(InitialInputs {
+                position_ecef: d
+                    .port(
+                        "initial_position_ecef",
+                        3,
+                        "m",
+                        "ecef",
+                        "initial CM position, ECEF, m (initial input, read in initialise)",
+                    )
+                    .initial_input(),
+                velocity_rel_ecef: d
+                    .port(
+                        "initial_velocity_rel_ecef",
+                        3,
+                        "m/s",
+                        "ecef",
+                        "initial velocity relative to the Earth, ECEF components, m/s (initial \
+                         input)",
+                    )
+                    .initial_input(),
+                dcm_body_from_ecef: d
+                    .port(
+                        "initial_dcm_body_from_ecef",
+                        9,
+                        "1",
+                        "body<-ecef",
+                        "initial attitude C_BE (v_body = C_BE v_ecef), row-major (initial input)",
+                    )
+                    .initial_input(),
+                rate_inertial_body: d
+                    .port(
+                        "initial_rate_inertial_body",
+                        3,
+                        "rad/s",
+                        "body",
+                        "initial angular velocity relative to ECI, body axes, rad/s (initial \
+                         input)",
+                    )
+                    .initial_input(),
+            }),
+        };
+
         Ok(Box::new(SixDofEuler231 {
             initial,
             variable_mass: p.variable_mass_moments,
@@ -596,6 +754,126 @@ fn earth_constant(
     }
 }
 
+/// The 12 states of the geodetic parameters on `ellipsoid`, with the Earth rate (rad/s).
+fn state_from_params(
+    ic: &Initial,
+    ellipsoid: &Ellipsoid,
+    omega_earth: f64,
+) -> Result<Euler231State, ModelError> {
+    // Below -N (1 - e^2) the inward normal has crossed the equatorial plane: not a
+    // geodetic position of this latitude.
+    let deepest = -ellipsoid.prime_vertical_radius(ic.latitude) * (1.0 - ellipsoid.e2());
+    if ic.height <= deepest {
+        return Err(ModelError::parameter(format!(
+            "parameter `geodetic_altitude` must be above -N (1 - e^2) = {deepest} m at this \
+             latitude, got {} m",
+            ic.height
+        )));
+    }
+    let r = ellipsoid.geodetic_to_ecef(ic.latitude, ic.longitude, ic.height);
+    let body_rates = match ic.rates {
+        RatesGiven::Inertial(w) => InitialBodyRates::Inertial(w),
+        RatesGiven::RelativeToEarth(w) => InitialBodyRates::RelativeToEarth(w),
+        RatesGiven::RelativeToNed(w) => InitialBodyRates::RelativeToNed {
+            rates: w,
+            meridian_radius: ellipsoid.meridian_radius(ic.latitude),
+            prime_vertical_radius: ellipsoid.prime_vertical_radius(ic.latitude),
+            height: ic.height,
+        },
+    };
+    let s = euler231_eom::initial_state(&InitialConditions {
+        position_ecef: r,
+        geodetic_latitude: ic.latitude,
+        longitude: ic.longitude,
+        velocity_ned: ic.velocity_ned,
+        yaw: ic.yaw,
+        pitch: ic.pitch,
+        roll: ic.roll,
+        body_rates,
+        omega_earth,
+    });
+    if s.latitude.cos() < POLE_COS_LATITUDE {
+        return Err(ModelError::parameter(
+            "parameter `geodetic_latitude_deg`: the initial position is at a pole of the \
+             spherical position coordinates; use the quaternion 6-DOF model",
+        ));
+    }
+    if s.psi.cos().abs() < SINGULAR_COS_PSI {
+        return Err(ModelError::parameter(
+            "parameter `euler321_deg`: the initial attitude has the body x axis horizontal \
+             and pointing east or west (2-3-1 angle psi = +-90 deg), where the \
+             six_dof_euler231 equations are singular; fly it with the quaternion 6-DOF \
+             model",
+        ));
+    }
+    Ok(s)
+}
+
+/// The 12 states of the initial inputs (`initial_state: "inputs"`): R, mu, lambda of the ECEF
+/// position, V_rel = C_BE v_rel, the 2-3-1 angles of C_BV = C_BE C_VE^T, omega as given.
+fn state_from_inputs(io: &IoMut<'_>, h: &InitialInputs) -> Result<Euler231State, ModelError> {
+    let r = Vector3::from(io.vector3(h.position_ecef));
+    let v = Vector3::from(io.vector3(h.velocity_rel_ecef));
+    let c = io.matrix3(h.dcm_body_from_ecef);
+    let w = Vector3::from(io.vector3(h.rate_inertial_body));
+    for (name, values) in [
+        ("initial_position_ecef", r.as_slice()),
+        ("initial_velocity_rel_ecef", v.as_slice()),
+        ("initial_dcm_body_from_ecef", &c[..]),
+        ("initial_rate_inertial_body", w.as_slice()),
+    ] {
+        if !values.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::model(format!(
+                "six_dof_euler231: initial input `{name}` is not finite: {values:?}"
+            )));
+        }
+    }
+    let c_be = from_row_major(&c);
+    let orthonormality = (c_be * c_be.transpose() - Matrix3::identity()).amax();
+    if !(orthonormality <= DCM_ORTHONORMAL_TOL && c_be.determinant() > 0.0) {
+        return Err(ModelError::model(format!(
+            "six_dof_euler231: initial input `initial_dcm_body_from_ecef` is not a rotation \
+             matrix (max |C C^T - I| = {orthonormality:e}, det = {}); connect it to a \
+             `dcm_body_from_ecef` output",
+            c_be.determinant()
+        )));
+    }
+    let radius = r.norm();
+    if radius == 0.0 {
+        return Err(ModelError::model(
+            "six_dof_euler231: initial input `initial_position_ecef` is the Earth's centre \
+             (is it connected?)",
+        ));
+    }
+    let longitude = r.y.atan2(r.x);
+    let latitude = r.z.atan2(r.x.hypot(r.y));
+    if latitude.cos() < POLE_COS_LATITUDE {
+        return Err(ModelError::model(
+            "six_dof_euler231: initial input `initial_position_ecef` is at a pole of the \
+             spherical position coordinates; use the quaternion 6-DOF model",
+        ));
+    }
+    let c_bv = c_be * euler231_eom::dcm_v_from_ecef(longitude, latitude).transpose();
+    let (theta, psi, phi) = euler231_from_dcm(&c_bv);
+    if psi.cos().abs() < SINGULAR_COS_PSI {
+        return Err(ModelError::model(
+            "six_dof_euler231: initial input `initial_dcm_body_from_ecef` has the body x axis \
+             horizontal and pointing east or west (2-3-1 angle psi = +-90 deg), where the \
+             six_dof_euler231 equations are singular; fly it with the quaternion 6-DOF model",
+        ));
+    }
+    Ok(Euler231State {
+        v_rel_body: c_be * v,
+        radius,
+        longitude,
+        latitude,
+        omega_body: w,
+        theta,
+        psi,
+        phi,
+    })
+}
+
 impl Model for SixDofEuler231 {
     fn initialise(&mut self, io: &mut IoMut<'_>) -> Result<(), ModelError> {
         let a = earth_constant(
@@ -619,54 +897,10 @@ impl Model for SixDofEuler231 {
             |_| true,
             "finite (rad/s)",
         )?;
-        let ic = &self.initial;
-        let ellipsoid = Ellipsoid { a, f };
-        // Below -N (1 - e^2) the inward normal has crossed the equatorial plane: not a
-        // geodetic position of this latitude.
-        let deepest = -ellipsoid.prime_vertical_radius(ic.latitude) * (1.0 - ellipsoid.e2());
-        if ic.height <= deepest {
-            return Err(ModelError::parameter(format!(
-                "parameter `geodetic_altitude` must be above -N (1 - e^2) = {deepest} m at this \
-                 latitude, got {} m",
-                ic.height
-            )));
-        }
-        let r = ellipsoid.geodetic_to_ecef(ic.latitude, ic.longitude, ic.height);
-        let body_rates = match ic.rates {
-            RatesGiven::Inertial(w) => InitialBodyRates::Inertial(w),
-            RatesGiven::RelativeToEarth(w) => InitialBodyRates::RelativeToEarth(w),
-            RatesGiven::RelativeToNed(w) => InitialBodyRates::RelativeToNed {
-                rates: w,
-                meridian_radius: ellipsoid.meridian_radius(ic.latitude),
-                prime_vertical_radius: ellipsoid.prime_vertical_radius(ic.latitude),
-                height: ic.height,
-            },
+        let s = match &self.initial {
+            Start::Params(ic) => state_from_params(ic, &Ellipsoid { a, f }, omega_earth)?,
+            Start::Inputs(h) => state_from_inputs(io, h)?,
         };
-        let s = euler231_eom::initial_state(&InitialConditions {
-            position_ecef: r,
-            geodetic_latitude: ic.latitude,
-            longitude: ic.longitude,
-            velocity_ned: ic.velocity_ned,
-            yaw: ic.yaw,
-            pitch: ic.pitch,
-            roll: ic.roll,
-            body_rates,
-            omega_earth,
-        });
-        if s.latitude.cos() < POLE_COS_LATITUDE {
-            return Err(ModelError::parameter(
-                "parameter `geodetic_latitude_deg`: the initial position is at a pole of the \
-                 spherical position coordinates; use the quaternion 6-DOF model",
-            ));
-        }
-        if s.psi.cos().abs() < SINGULAR_COS_PSI {
-            return Err(ModelError::parameter(
-                "parameter `euler321_deg`: the initial attitude has the body x axis horizontal \
-                 and pointing east or west (2-3-1 angle psi = +-90 deg), where the \
-                 six_dof_euler231 equations are singular; fly it with the quaternion 6-DOF \
-                 model",
-            ));
-        }
         io.set_state(self.velocity_rel_body, s.v_rel_body.as_slice());
         io.set_state(self.geocentric_radius, &[s.radius]);
         io.set_state(self.geocentric_longitude, &[s.longitude]);
@@ -692,6 +926,16 @@ impl Model for SixDofEuler231 {
 
 /// Parameter documentation of `six_dof_euler231`.
 const PARAMS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "initial_state",
+        unit: "1",
+        doc: "where the initial state comes from: \"params\" (default: the geodetic \
+              parameters below, which are then required) or \"inputs\" (a hand-over: the \
+              initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
+              initial_dcm_body_from_ecef, initial_rate_inertial_body, read when the model is \
+              first enabled and connected explicitly, e.g. to a rail_launch's outputs; the \
+              geodetic parameters and rates must then be absent)",
+    },
     ParamDoc {
         name: "geodetic_latitude_deg",
         unit: "deg",
@@ -756,9 +1000,12 @@ pub const KIND: KindInfo = KindInfo {
           vertical, with the variable-mass moments. Stage 0 writes ECEF/ECI position and \
           velocity, C_BE and the Earth-relative body rates; stage 1 writes the derivatives from \
           gravitation (ECEF), summed forces, moments and exhaust tensors (body), mass, inertia \
-          and inertia rate. Initial conditions are geodetic (NED). Singular at 2-3-1 psi = +-90 \
-          deg (body x horizontal east or west) and at the poles: use the quaternion 6-DOF model \
-          for such flights.",
+          and inertia rate. Initial conditions are geodetic (NED) by default. Singular at \
+          2-3-1 psi = +-90 deg (body x horizontal east or west) and at the poles: use the \
+          quaternion 6-DOF model for such flights. With initial_state = \"inputs\" the \
+          initial state is handed over through the initial inputs initial_position_ecef, \
+          initial_velocity_rel_ecef, initial_dcm_body_from_ecef and initial_rate_inertial_body \
+          (e.g. from rail_launch or pad_launch at their exit or lift-off event).",
     params: PARAMS,
     example_params: r#"{"geodetic_latitude_deg": 0.0, "longitude_deg": 0.0, "geodetic_altitude": 9144.0, "velocity_rel_ned": [0.0, 0.0, 0.0], "euler321_deg": [0.0, 0.0, 0.0], "rate_inertial_body_deg_s": [0.0, 0.0, 0.0]}"#,
     create: SixDofEuler231::create,
@@ -1370,6 +1617,181 @@ mod tests {
         let mut h = create(with(case_1_params(), "geodetic_altitude", json!(-7e6))).unwrap();
         let e = h.initialise().unwrap_err();
         assert!(e.message.contains("geodetic_altitude"), "{e}");
+    }
+
+    // ----- initial_state = "inputs": a hand-over from another model -----
+
+    fn general_params() -> serde_json::Value {
+        json!({
+            "geodetic_latitude_deg": 45.0,
+            "longitude_deg": 30.0,
+            "geodetic_altitude": 1000.0,
+            "velocity_rel_ned": [120.0, -80.0, -300.0],
+            "euler321_deg": [60.0, 20.0, -30.0],
+            "rate_rel_earth_body_deg_s": [1.0, -2.0, 3.0]
+        })
+    }
+
+    #[test]
+    fn initial_state_inputs_declares_the_initial_inputs() {
+        let plain = create(case_1_params()).unwrap();
+        let h = create(json!({"initial_state": "inputs"})).unwrap();
+        let ports = &h.inst.declaration().ports;
+        let n = plain.inst.declaration().ports.len();
+        // the ports of "params" first, unchanged, then the four initial inputs
+        assert_eq!(&ports[..n], &plain.inst.declaration().ports[..]);
+        let extra: Vec<_> = ports[n..]
+            .iter()
+            .map(|p| {
+                (
+                    p.name.as_str(),
+                    p.role,
+                    p.size,
+                    p.unit.as_str(),
+                    p.frame.as_str(),
+                )
+            })
+            .collect();
+        use PortRole::InitialInput;
+        assert_eq!(
+            extra,
+            [
+                ("initial_position_ecef", InitialInput, 3, "m", "ecef"),
+                ("initial_velocity_rel_ecef", InitialInput, 3, "m/s", "ecef"),
+                (
+                    "initial_dcm_body_from_ecef",
+                    InitialInput,
+                    9,
+                    "1",
+                    "body<-ecef"
+                ),
+                (
+                    "initial_rate_inertial_body",
+                    InitialInput,
+                    3,
+                    "rad/s",
+                    "body"
+                ),
+            ]
+        );
+        // explicit "params" is the default
+        let explicit = create(with(case_1_params(), "initial_state", json!("params"))).unwrap();
+        assert_eq!(explicit.inst.declaration(), plain.inst.declaration());
+    }
+
+    /// An instance started from the outputs of another one (the hand-over) has the same states
+    /// and the same outputs and derivatives.
+    #[test]
+    fn initial_state_inputs_reproduces_the_handed_over_state() {
+        let mut a = create(general_params()).unwrap();
+        a.initialise().unwrap();
+        a.call(0.0, 0).unwrap();
+        let mut b = create(json!({"initial_state": "inputs"})).unwrap();
+        b.set_input("initial_position_ecef", a.output("position_ecef"));
+        b.set_input("initial_velocity_rel_ecef", a.output("velocity_rel_ecef"));
+        b.set_input("initial_dcm_body_from_ecef", a.output("dcm_body_from_ecef"));
+        b.set_input("initial_rate_inertial_body", a.state("rate_inertial_body"));
+        b.initialise().unwrap();
+        let mut worst = 0.0_f64;
+        for (x, y) in a.states.iter().zip(&b.states) {
+            worst = worst.max((x - y).abs() / x.abs().max(1.0));
+        }
+        assert_eq!(a.state("rate_inertial_body"), b.state("rate_inertial_body"));
+        b.call(0.0, 0).unwrap();
+        let (r_err, v_err) = (
+            (a.vec3("position_ecef") - b.vec3("position_ecef")).norm(),
+            (a.vec3("velocity_rel_ecef") - b.vec3("velocity_rel_ecef")).norm(),
+        );
+        let c_err = max_abs(
+            &(Matrix3::from_row_slice(a.output("dcm_body_from_ecef"))
+                - Matrix3::from_row_slice(b.output("dcm_body_from_ecef"))),
+        );
+        for h in [&mut a, &mut b] {
+            h.set_vehicle(100.0, [10.0, 20.0, 30.0]);
+            h.set_input("gravitation_ecef", &[-9.0, 1.0, -2.0]);
+            h.set_input("force_body", &[500.0, 10.0, -20.0]);
+            h.call(0.0, 1).unwrap();
+        }
+        let mut d_err = 0.0_f64;
+        for (x, y) in a.derivatives.iter().zip(&b.derivatives) {
+            d_err = d_err.max((x - y).abs() / x.abs().max(1e-3));
+        }
+        eprintln!(
+            "hand-over: states {worst:e} (relative), position {r_err:e} m, velocity {v_err:e} \
+             m/s, C_BE {c_err:e}, derivatives {d_err:e} (relative)"
+        );
+        // the round trip through ECEF (atan2, the 2-3-1 extraction, C_BE products) costs a few
+        // ulps: 1e-15 relative of the states, of 6.4e6 m, of 350 m/s
+        assert!(worst < 1e-14 && r_err < 1e-8 && v_err < 1e-12 && c_err < 1e-14);
+        assert!(d_err < 1e-11, "{d_err:e}");
+    }
+
+    #[test]
+    fn initial_state_inputs_refuses_geodetic_params_and_bad_inputs() {
+        let e = param_error(with(
+            with(
+                json!({"initial_state": "inputs"}),
+                "geodetic_altitude",
+                json!(0.0),
+            ),
+            "rate_inertial_body_deg_s",
+            json!([0.0, 0.0, 0.0]),
+        ));
+        for w in [
+            "geodetic_altitude",
+            "rate_inertial_body_deg_s",
+            "initial_position_ecef",
+        ] {
+            assert!(e.message.contains(w), "`{e}` lacks `{w}`");
+        }
+        let e = param_error(with(case_1_params(), "initial_state", json!("state")));
+        assert!(e.message.contains("initial_state"), "{e}");
+
+        let good = |h: &mut Harness| {
+            let r = Ellipsoid::WGS84.geodetic_to_ecef(0.3, 0.2, 100.0);
+            h.set_input("initial_position_ecef", r.as_slice());
+            h.set_input("initial_velocity_rel_ecef", &[1.0, 2.0, 3.0]);
+            // body = ECEF axes: x along the spin axis is not singular here
+            let c = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+            h.set_input("initial_dcm_body_from_ecef", &row_major(&c));
+        };
+        let mut h = create(json!({"initial_state": "inputs"})).unwrap();
+        good(&mut h);
+        h.initialise().unwrap();
+        let cases: Vec<(&str, Vec<f64>, &str)> = vec![
+            ("initial_dcm_body_from_ecef", vec![0.0; 9], "rotation"),
+            (
+                "initial_dcm_body_from_ecef",
+                vec![-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                "rotation",
+            ),
+            ("initial_position_ecef", vec![0.0; 3], "centre"),
+            ("initial_position_ecef", vec![0.0, 0.0, 6.4e6], "pole"),
+            (
+                "initial_velocity_rel_ecef",
+                vec![f64::NAN, 0.0, 0.0],
+                "finite",
+            ),
+            (
+                "initial_dcm_body_from_ecef",
+                // body x horizontal east at 0 N 0 E: x = ECEF y
+                vec![0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0],
+                "psi",
+            ),
+        ];
+        for (name, value, word) in cases {
+            let mut h = create(json!({"initial_state": "inputs"})).unwrap();
+            good(&mut h);
+            if word == "psi" {
+                h.set_input("initial_position_ecef", &[6.4e6, 0.0, 0.0]);
+            }
+            h.set_input(name, &value);
+            let e = h.initialise().unwrap_err();
+            assert!(
+                e.message.contains(name) && e.message.contains(word),
+                "{name} = {value:?}: {e}"
+            );
+        }
     }
 
     // ----- NESC check-cases 1 and 2 flown through the model with RK4 -----

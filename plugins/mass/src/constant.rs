@@ -1,5 +1,5 @@
-//! Constant mass properties (kind `constant_mass`): mass and inertia tensor about the centre of
-//! mass in body axes, with a zero inertia rate.
+//! Constant mass properties (kind `constant_mass`): mass, centre-of-mass station and inertia
+//! tensor about the centre of mass in body axes, with zero inertia and CM-station rates.
 
 use rts_plugin_api::{
     CreateContext, Declarer, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
@@ -15,6 +15,12 @@ const PARAMS: &[ParamDoc] = &[
         name: "mass",
         unit: "kg",
         doc: "vehicle mass, > 0 (required)",
+    },
+    ParamDoc {
+        name: "cm_station",
+        unit: "m",
+        doc: "station of the centre of mass, measured aft of the nose along the body x axis \
+              (frame `station`); default 0 (the CM is the station datum)",
     },
     ParamDoc {
         name: "inertia_diag",
@@ -35,8 +41,9 @@ const PARAMS: &[ParamDoc] = &[
 /// The kind `constant_mass`.
 pub const CONSTANT_MASS: KindInfo = KindInfo {
     name: "constant_mass",
-    doc: "Constant mass and inertia tensor about the centre of mass, body axes; the inertia \
-          rate output is zero. The inertia is given either as principal moments \
+    doc: "Constant mass (kg), centre-of-mass station (m aft of the nose, default 0) and \
+          inertia tensor about the centre of mass (kg*m^2, body axes); the inertia rate and \
+          CM-station rate outputs are zero. The inertia is given either as principal moments \
           (inertia_diag) or as a full symmetric positive-definite tensor (inertia, row-major).",
     params: PARAMS,
     example_params: r#"{"mass": 14.5939029, "inertia_diag": [4.8809446, 4.8809446, 4.8809446]}"#,
@@ -46,15 +53,18 @@ pub const CONSTANT_MASS: KindInfo = KindInfo {
 /// An instance of kind `constant_mass`.
 pub struct ConstantMass {
     mass_out: Output,
+    cm_station_out: Output,
     inertia_out: Output,
     inertia_rate_out: Output,
+    cm_station_rate_out: Output,
     mass: f64,
+    cm_station: f64,
     inertia: [f64; 9],
 }
 
 /// Check that `inertia` (row-major, kg*m^2) is finite, symmetric and positive definite,
 /// naming the parameter `name` and the offending value in the error.
-fn check_inertia(name: &str, inertia: &[f64; 9]) -> Result<(), ModelError> {
+pub(crate) fn check_inertia(name: &str, inertia: &[f64; 9]) -> Result<(), ModelError> {
     if let Some(k) = inertia.iter().position(|v| !v.is_finite()) {
         return Err(ModelError::parameter(format!(
             "parameter `{name}`: element {k} is not finite ({})",
@@ -99,6 +109,12 @@ impl ConstantMass {
                 "parameter `mass` must be a positive finite number of kg, got {mass}"
             )));
         }
+        let cm_station: f64 = p.optional("cm_station")?.unwrap_or(0.0);
+        if !cm_station.is_finite() {
+            return Err(ModelError::parameter(format!(
+                "parameter `cm_station` must be a finite number of m, got {cm_station}"
+            )));
+        }
         let diag: Option<[f64; 3]> = p.optional("inertia_diag")?;
         let full: Option<[f64; 9]> = p.optional("inertia")?;
         let inertia = match (diag, full) {
@@ -125,6 +141,15 @@ impl ConstantMass {
         };
 
         let mass_out = d.output("mass", "kg", "vehicle mass, kg");
+        let cm_station_out = d
+            .port(
+                "cm_station",
+                1,
+                "m",
+                "station",
+                "station of the centre of mass, m aft of the nose along the body x axis",
+            )
+            .output();
         let inertia_out = d
             .port(
                 "inertia",
@@ -143,19 +168,33 @@ impl ConstantMass {
                 "time derivative of the inertia tensor in body axes, row-major (zero), kg*m^2/s",
             )
             .output();
+        let cm_station_rate_out = d
+            .port(
+                "cm_station_rate",
+                1,
+                "m/s",
+                "station",
+                "time derivative of the centre-of-mass station (zero), m/s",
+            )
+            .output();
         Ok(Box::new(ConstantMass {
             mass_out,
+            cm_station_out,
             inertia_out,
             inertia_rate_out,
+            cm_station_rate_out,
             mass,
+            cm_station,
             inertia,
         }))
     }
 
     fn write(&self, set: &mut impl FnMut(Output, &[f64])) {
         set(self.mass_out, &[self.mass]);
+        set(self.cm_station_out, &[self.cm_station]);
         set(self.inertia_out, &self.inertia);
         set(self.inertia_rate_out, &[0.0; 9]);
+        set(self.cm_station_rate_out, &[0.0]);
     }
 }
 
@@ -178,23 +217,16 @@ mod tests {
     use crate::LIBRARY;
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
-    use std::sync::Arc;
 
     fn create(params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind: "constant_mass",
-            instance: "mass",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("mass", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, "constant_mass", params)
     }
 
-    fn evaluate(inst: &StaticInstance) -> [f64; 19] {
-        let mut outputs = [f64::NAN; 19];
+    /// mass (1), cm_station (1), inertia (9), inertia_rate (9), cm_station_rate (1).
+    fn evaluate(inst: &StaticInstance) -> [f64; 21] {
+        let mut outputs = [f64::NAN; 21];
         inst.derivatives(Buffers {
             time: 1.0,
             stage: 0,
@@ -236,8 +268,10 @@ mod tests {
             got,
             vec![
                 ("mass", O, 1, "kg", "none", 0),
+                ("cm_station", O, 1, "m", "station", 0),
                 ("inertia", O, 9, "kg*m^2", "body", 0),
                 ("inertia_rate", O, 9, "kg*m^2/s", "body", 0),
+                ("cm_station_rate", O, 1, "m/s", "station", 0),
             ]
         );
     }
@@ -252,8 +286,11 @@ mod tests {
         .unwrap();
         let out = evaluate(&inst);
         assert_eq!(out[0], 2.267961850);
+        // cm_station defaults to 0 (the datum), its rate is 0.
+        assert_eq!(out[1], 0.0);
+        assert_eq!(out[20], 0.0);
         assert_eq!(
-            out[1..10],
+            out[2..11],
             [
                 0.002568217,
                 0.0,
@@ -266,12 +303,28 @@ mod tests {
                 0.009754656
             ]
         );
-        assert_eq!(out[10..19], [0.0; 9]);
+        assert_eq!(out[11..20], [0.0; 9]);
 
         let full = [10.0, -1.0, 0.5, -1.0, 20.0, 0.25, 0.5, 0.25, 30.0];
-        let inst = create(json!({"mass": 5.0, "inertia": full})).unwrap();
+        let inst = create(json!({"mass": 5.0, "cm_station": 3.25, "inertia": full})).unwrap();
         let out = evaluate(&inst);
-        assert_eq!(out[1..10], full);
+        assert_eq!(out[0], 5.0);
+        assert_eq!(out[1], 3.25);
+        assert_eq!(out[2..11], full);
+        assert_eq!(out[20], 0.0);
+    }
+
+    #[test]
+    fn rejects_bad_cm_station() {
+        parameter_error(
+            json!({"mass": 1.0, "cm_station": "nose", "inertia_diag": [1, 1, 1]}),
+            "`cm_station`",
+        );
+        // A list is not a station.
+        parameter_error(
+            json!({"mass": 1.0, "cm_station": [1.0], "inertia_diag": [1, 1, 1]}),
+            "`cm_station`",
+        );
     }
 
     #[test]

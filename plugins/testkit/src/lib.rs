@@ -10,12 +10,14 @@
 //! | `panic_after`  | state `elapsed`                                        | d(elapsed)/dt = 1; `derivatives` panics once t >= time |
 //! | `nan_after`    | output `value` (renamable)                             | a constant that turns NaN once t >= time |
 //! | `domain_above` | input `value` (renamable), output `margin`             | margin = bound - value; a domain error when value > bound |
+//! | `constant_force` | contribution `force_body` (3, N, body)               | force_body + force_rate_body * t (rate default 0) |
 //!
 //! Port names, units, frames and sizes are parameters, so that a flight model can provoke
 //! every wiring error (unresolved input, duplicate writer, size, unit and frame mismatch,
 //! cycle) with these kinds alone.
 
 pub mod constant;
+pub mod constant_force;
 pub mod exponential;
 pub mod faults;
 pub mod gain;
@@ -36,6 +38,7 @@ pub static LIBRARY: Library = Library {
         faults::NAN_AFTER,
         faults::DOMAIN_ABOVE,
         sample_hold::SAMPLE_HOLD,
+        constant_force::CONSTANT_FORCE,
     ],
 };
 
@@ -137,6 +140,55 @@ mod tests {
         let mut b = Bufs::of(&inst);
         inst.derivatives(b.at(0.0)).unwrap();
         assert_eq!(b.outputs, vec![1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn constant_force_contributes_a_ramped_force() {
+        let inst = create(
+            "constant_force",
+            serde_json::json!({"force_body": [100.0, -2.0, 0.5], "force_rate_body": [10.0, 0.0, -1.0]}),
+        )
+        .unwrap();
+        let p = &inst.declaration().ports[0];
+        assert_eq!(inst.declaration().ports.len(), 1);
+        assert_eq!(
+            (
+                p.name.as_str(),
+                p.role,
+                p.size,
+                p.unit.as_str(),
+                p.frame.as_str()
+            ),
+            ("force_body", PortRole::Contribution, 3, "N", "body")
+        );
+        let mut b = Bufs::of(&inst);
+        inst.derivatives(b.at(0.0)).unwrap();
+        assert_eq!(b.outputs, vec![100.0, -2.0, 0.5]);
+        inst.derivatives(b.at(2.5)).unwrap();
+        assert_eq!(b.outputs, vec![125.0, -2.0, -2.0]);
+        let constant = create(
+            "constant_force",
+            serde_json::json!({"force_body": [1.0, 2.0, 3.0]}),
+        )
+        .unwrap();
+        let mut b = Bufs::of(&constant);
+        constant.derivatives(b.at(1e6)).unwrap();
+        assert_eq!(b.outputs, vec![1.0, 2.0, 3.0]);
+        for (params, word) in [
+            (serde_json::json!({}), "force_body"),
+            (serde_json::json!({"force_body": [1.0, 2.0]}), "force_body"),
+            (
+                serde_json::json!({"force_body": [1.0, 2.0, 3.0], "force_rate_body": [0.0, "fast", 0.0]}),
+                "force_rate_body",
+            ),
+            (
+                serde_json::json!({"force_body": [1.0, 2.0, 3.0], "force": 1.0}),
+                "force",
+            ),
+        ] {
+            let e = create("constant_force", params.clone()).err().unwrap();
+            assert!(e.message.contains(word), "{params}: {e}");
+        }
     }
 
     #[test]

@@ -1,0 +1,1097 @@
+//! Variable mass properties built from components (kind `component_mass`).
+//!
+//! The vehicle is a list of components (structure, payload, tanks or grains...), each with a
+//! mass `m_i`, a centre-of-mass station `x_i` (m aft of the nose along the body x axis), a
+//! lateral offset `(y_i, z_i)` (m, body axes) and an inertia tensor `J_i` about its own CM
+//! (kg*m^2, body axes). They are composed about the composite CM with the parallel-axis
+//! theorem.
+//!
+//! **Propellant components** (`"propellant": true`) take their mass from an input
+//! `<name>_mass` (kg), which the flight model connects to a motor's `propellant_mass` state,
+//! and their flow from an input `<name>_flow` (kg/s, >= 0 when propellant leaves), connected to
+//! the same motor's `mass_flow` output (explicitly, in `connect`). With the remaining fraction
+//! `phi_i = m_i / mass_full_i`:
+//!
+//! ```text
+//! x_i(phi) = x_empty + (x_full - x_empty) phi        (or a fixed cm_station)
+//! J_i(phi) = J_empty + (J_full - J_empty) phi        (J_empty defaults to 0)
+//! ```
+//!
+//! both linear in the remaining fraction. The mass input is held to `[0, mass_full]` (a trial
+//! step may overshoot burnout by a little); where it is held, its rate is zero.
+//!
+//! **Composition** (body axes, `r_i` the component CM relative to the composite CM; a station
+//! lies at body x = -station):
+//!
+//! ```text
+//! M    = sum m_i
+//! x_cm = sum m_i x_i / M,   y_cm = sum m_i y_i / M,   z_cm = sum m_i z_i / M
+//! r_i  = ( -(x_i - x_cm), y_i - y_cm, z_i - z_cm )
+//! I    = sum [ J_i + m_i ( (r_i . r_i) 1 - r_i r_i^T ) ]
+//! ```
+//!
+//! **Rates** (analytic, every term differentiated, as functions of the flows f_i). For a
+//! propellant component `dm_i/dt = -f_i`, `dphi_i/dt = -f_i / mass_full_i`,
+//! `dx_i/dt = (x_full - x_empty) dphi_i/dt`, `dJ_i/dt = (J_full - J_empty) dphi_i/dt`; for the
+//! others all three are zero. Then
+//!
+//! ```text
+//! dM/dt    = sum dm_i/dt
+//! dx_cm/dt = sum [ dm_i/dt (x_i - x_cm) + m_i dx_i/dt ] / M
+//! dy_cm/dt = sum dm_i/dt (y_i - y_cm) / M,   dz_cm/dt likewise
+//! dr_i/dt  = ( -(dx_i/dt - dx_cm/dt), -dy_cm/dt, -dz_cm/dt )
+//! dI/dt    = sum [ dJ_i/dt + dm_i/dt ( (r_i . r_i) 1 - r_i r_i^T )
+//!                  + m_i ( 2 (r_i . dr_i/dt) 1 - dr_i/dt r_i^T - r_i dr_i/dt^T ) ]
+//! ```
+//!
+//! `dI/dt` is the rate of the inertia about the current CM as seen in body axes, including the
+//! CM's motion through the structure. (The CM-motion part of `dr_i/dt` contributes
+//! `sum m_i (...)` terms that cancel because `sum m_i r_i = 0`; it is computed anyway, as the
+//! literal derivative.)
+//!
+//! Stage 0 writes `mass`, `cm_station` and `inertia` from the `<name>_mass` inputs (motor
+//! states: no ordering edge); stage 1 writes `inertia_rate`, `cm_station_rate` and
+//! `mass_rate` from the `<name>_flow` inputs (motor outputs: an edge motor -> this model's
+//! stage 1).
+//!
+//! Each propellant component's motor must be enabled whenever this instance is (the host
+//! refuses a connection to a disabled model): a vehicle that drops a stage uses one instance
+//! per configuration, enabled in the phases of that configuration.
+//!
+//! The composite CM's lateral offset `(y_cm, z_cm)` enters the inertia but is not an output
+//! (the port contract has only the station).
+
+use rts_plugin_api::params::Params;
+use rts_plugin_api::{
+    CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
+};
+use serde_json::Value;
+
+use crate::entry::{check_unique, Entry};
+use crate::tensor;
+
+/// A propellant input above `mass_full * (1 + OVERFILL_RTOL)` is an error (the motor holds
+/// more propellant than the component scales); the slack covers rounding of the same number
+/// given twice.
+pub const OVERFILL_RTOL: f64 = 1e-9;
+
+const PARAMS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "components",
+        unit: "1",
+        doc: "list of component objects (required, at least one non-propellant component); \
+              fields `components[].*` below",
+    },
+    ParamDoc {
+        name: "components[].name",
+        unit: "1",
+        doc: "component name: ASCII letters, digits, underscores; unique (required); a \
+              propellant component's input ports are `<name>_mass` and `<name>_flow`",
+    },
+    ParamDoc {
+        name: "components[].propellant",
+        unit: "1",
+        doc: "true for a propellant component (mass from the input `<name>_mass`, kg, and flow \
+              from `<name>_flow`, kg/s >= 0 leaving); default false",
+    },
+    ParamDoc {
+        name: "components[].mass",
+        unit: "kg",
+        doc: "mass of a non-propellant component, > 0 (required for those)",
+    },
+    ParamDoc {
+        name: "components[].cm_station",
+        unit: "m",
+        doc: "station of the component's CM, aft of the nose along body x (frame `station`); \
+              required for non-propellant components; for propellant components a fixed \
+              station, instead of cm_station_full/cm_station_empty",
+    },
+    ParamDoc {
+        name: "components[].cm_offset",
+        unit: "m",
+        doc: "[y, z] lateral offset of the component's CM from the body x axis, body axes; \
+              default [0, 0]",
+    },
+    ParamDoc {
+        name: "components[].inertia_diag",
+        unit: "kg*m^2",
+        doc: "non-propellant component: [Ixx, Iyy, Izz] about its own CM, body axes ([0, 0, 0] \
+              for a point mass); exactly one of inertia_diag and inertia is required",
+    },
+    ParamDoc {
+        name: "components[].inertia",
+        unit: "kg*m^2",
+        doc: "non-propellant component: full tensor about its own CM, body axes, 9 values \
+              row-major (tensor components, Ixy = -integral x y dm); symmetric positive \
+              semidefinite, principal moments obeying the triangle inequality",
+    },
+    ParamDoc {
+        name: "components[].mass_full",
+        unit: "kg",
+        doc: "propellant component: its mass when full, > 0 (required); the remaining \
+              fraction is <name>_mass / mass_full",
+    },
+    ParamDoc {
+        name: "components[].cm_station_full",
+        unit: "m",
+        doc: "propellant component: CM station when full (frame `station`); with \
+              cm_station_empty, the station is linear in the remaining fraction",
+    },
+    ParamDoc {
+        name: "components[].cm_station_empty",
+        unit: "m",
+        doc: "propellant component: CM station as the fraction tends to 0 (frame `station`)",
+    },
+    ParamDoc {
+        name: "components[].inertia_diag_full",
+        unit: "kg*m^2",
+        doc: "propellant component: [Ixx, Iyy, Izz] about its own CM when full, body axes; \
+              exactly one of inertia_diag_full and inertia_full is required",
+    },
+    ParamDoc {
+        name: "components[].inertia_full",
+        unit: "kg*m^2",
+        doc: "propellant component: full tensor (9, row-major) about its own CM when full, \
+              body axes",
+    },
+    ParamDoc {
+        name: "components[].inertia_diag_empty",
+        unit: "kg*m^2",
+        doc: "propellant component: [Ixx, Iyy, Izz] about its own CM as the fraction tends to \
+              0, body axes; default zero; the inertia is linear in the remaining fraction",
+    },
+    ParamDoc {
+        name: "components[].inertia_empty",
+        unit: "kg*m^2",
+        doc: "propellant component: full tensor (9, row-major) about its own CM as the \
+              fraction tends to 0, body axes; default zero",
+    },
+];
+
+/// The kind `component_mass`.
+pub const COMPONENT_MASS: KindInfo = KindInfo {
+    name: "component_mass",
+    doc: "Mass properties composed from components (mass kg, CM station m aft of the nose, \
+          optional lateral offset, inertia about their own CM in body axes) with the \
+          parallel-axis theorem about the composite CM. Propellant components read their mass \
+          from the input <name>_mass (a motor's propellant_mass state) and their flow from \
+          <name>_flow (the motor's mass_flow, >= 0 leaving), connected explicitly; their CM \
+          station and own inertia are linear in the remaining fraction between full and empty. \
+          Outputs mass, cm_station, inertia about the current CM (stage 0) and the analytic \
+          inertia_rate (including the CM's motion), cm_station_rate and mass_rate (stage 1).",
+    params: PARAMS,
+    example_params: r#"{"components": [
+        {"name": "structure", "mass": 200.0, "cm_station": 4.0,
+         "inertia_diag": [10.0, 400.0, 400.0]},
+        {"name": "motor", "propellant": true, "mass_full": 600.0,
+         "cm_station_full": 5.5, "cm_station_empty": 6.5,
+         "inertia_diag_full": [30.0, 500.0, 500.0]}
+    ]}"#,
+    create: ComponentMass::create,
+};
+
+/// Where a component's mass comes from.
+enum Source {
+    /// A fixed mass, kg.
+    Fixed(f64),
+    /// The inputs `<name>_mass` (kg) and `<name>_flow` (kg/s, >= 0 leaving), scaled by
+    /// `mass_full` (kg).
+    Propellant {
+        mass_in: Input,
+        flow_in: Input,
+        mass_full: f64,
+    },
+}
+
+/// One component as validated at creation.
+struct Component {
+    name: String,
+    source: Source,
+    /// CM station when full (the station of a fixed component), m.
+    x_full: f64,
+    /// CM station as the fraction tends to 0, m.
+    x_empty: f64,
+    /// Lateral offset, m, body axes.
+    y: f64,
+    z: f64,
+    /// Inertia about the component's own CM, full and empty, kg*m^2, body axes.
+    j_full: [f64; 9],
+    j_empty: [f64; 9],
+}
+
+/// A component's properties and their rates at one instant.
+struct Now {
+    m: f64,
+    x: f64,
+    j: [f64; 9],
+    m_dot: f64,
+    x_dot: f64,
+    j_dot: [f64; 9],
+}
+
+impl Component {
+    /// The properties at propellant mass `raw` (kg, ignored for a fixed component) and flow
+    /// `flow` (kg/s, >= 0 leaving; rates are zero unless `rates`).
+    fn at(&self, raw: f64, flow: f64, rates: bool) -> Now {
+        match self.source {
+            Source::Fixed(m) => Now {
+                m,
+                x: self.x_full,
+                j: self.j_full,
+                m_dot: 0.0,
+                x_dot: 0.0,
+                j_dot: [0.0; 9],
+            },
+            Source::Propellant { mass_full, .. } => {
+                let m = raw.clamp(0.0, mass_full);
+                let phi = m / mass_full;
+                let x = self.x_empty + (self.x_full - self.x_empty) * phi;
+                let j = tensor::lerp(&self.j_empty, &self.j_full, phi);
+                let mut now = Now {
+                    m,
+                    x,
+                    j,
+                    m_dot: 0.0,
+                    x_dot: 0.0,
+                    j_dot: [0.0; 9],
+                };
+                if rates {
+                    now.m_dot = held_rate(raw, -flow, mass_full);
+                    let phi_dot = now.m_dot / mass_full;
+                    now.x_dot = (self.x_full - self.x_empty) * phi_dot;
+                    for k in 0..9 {
+                        now.j_dot[k] = (self.j_full[k] - self.j_empty[k]) * phi_dot;
+                    }
+                }
+                now
+            }
+        }
+    }
+}
+
+/// The rate of `clamp(v, 0, hi)` when `v` moves at `v_dot`: `v_dot` strictly inside, zero
+/// outside, and at an end zero if the motion leaves the interval (the one-sided derivative
+/// along the motion).
+pub(crate) fn held_rate(v: f64, v_dot: f64, hi: f64) -> f64 {
+    let inside = if v_dot < 0.0 {
+        v > 0.0 && v <= hi
+    } else {
+        v >= 0.0 && v < hi
+    };
+    if inside {
+        v_dot
+    } else {
+        0.0
+    }
+}
+
+/// The composite at one instant.
+struct Composite {
+    mass: f64,
+    cm_station: f64,
+    inertia: [f64; 9],
+    mass_rate: f64,
+    cm_station_rate: f64,
+    inertia_rate: [f64; 9],
+}
+
+/// An instance of kind `component_mass`.
+pub struct ComponentMass {
+    components: Vec<Component>,
+    mass_out: Output,
+    cm_station_out: Output,
+    inertia_out: Output,
+    inertia_rate_out: Output,
+    cm_station_rate_out: Output,
+    mass_rate_out: Output,
+}
+
+const FIXED_FIELDS: &[&str] = &[
+    "name",
+    "propellant",
+    "mass",
+    "cm_station",
+    "cm_offset",
+    "inertia_diag",
+    "inertia",
+];
+const PROPELLANT_FIELDS: &[&str] = &[
+    "name",
+    "propellant",
+    "mass_full",
+    "cm_station",
+    "cm_station_full",
+    "cm_station_empty",
+    "cm_offset",
+    "inertia_diag_full",
+    "inertia_full",
+    "inertia_diag_empty",
+    "inertia_empty",
+];
+
+/// The parsed fields of one component (its inputs are declared afterwards).
+struct Parsed {
+    name: String,
+    propellant: Option<f64>,
+    fixed_mass: f64,
+    x_full: f64,
+    x_empty: f64,
+    y: f64,
+    z: f64,
+    j_full: [f64; 9],
+    j_empty: [f64; 9],
+}
+
+fn parse(e: &Entry<'_>) -> Result<Parsed, ModelError> {
+    let propellant: bool = e.optional("propellant")?.unwrap_or(false);
+    let offset: [f64; 2] = e.optional("cm_offset")?.unwrap_or([0.0, 0.0]);
+    for v in offset {
+        e.check_number("cm_offset", v, "m", false)?;
+    }
+    if !propellant {
+        e.check_fields(FIXED_FIELDS, "a non-propellant component")?;
+        let mass = e.number("mass", "kg", true)?;
+        let x = e.number("cm_station", "m", false)?;
+        let j = e
+            .inertia("inertia_diag", "inertia", false)?
+            .ok_or_else(|| {
+                e.error(
+                    "inertia",
+                    "missing: give `inertia_diag` [Ixx, Iyy, Izz] or `inertia` (9 values, \
+                 row-major), kg*m^2 about the component's own CM ([0, 0, 0] for a point mass)",
+                )
+            })?;
+        return Ok(Parsed {
+            name: e.name.clone(),
+            propellant: None,
+            fixed_mass: mass,
+            x_full: x,
+            x_empty: x,
+            y: offset[0],
+            z: offset[1],
+            j_full: j,
+            j_empty: j,
+        });
+    }
+    e.check_fields(
+        PROPELLANT_FIELDS,
+        "a propellant component (its mass is the input `<name>_mass`)",
+    )?;
+    let mass_full = e.number("mass_full", "kg", true)?;
+    let (x_full, x_empty) =
+        match (
+            e.has("cm_station"),
+            e.has("cm_station_full"),
+            e.has("cm_station_empty"),
+        ) {
+            (true, false, false) => {
+                let x = e.number("cm_station", "m", false)?;
+                (x, x)
+            }
+            (false, true, true) => (
+                e.number("cm_station_full", "m", false)?,
+                e.number("cm_station_empty", "m", false)?,
+            ),
+            (true, _, _) => return Err(e.error(
+                "cm_station",
+                "give either a fixed `cm_station` or `cm_station_full` and `cm_station_empty`, \
+                 not both",
+            )),
+            (false, true, false) => {
+                return Err(e.error(
+                    "cm_station_empty",
+                    "missing (required with cm_station_full)",
+                ))
+            }
+            (false, false, true) => {
+                return Err(e.error(
+                    "cm_station_full",
+                    "missing (required with cm_station_empty)",
+                ))
+            }
+            (false, false, false) => return Err(e.error(
+                "cm_station",
+                "missing: give a fixed `cm_station` or `cm_station_full` and `cm_station_empty` \
+                 (m aft of the nose)",
+            )),
+        };
+    let j_full = e
+        .inertia("inertia_diag_full", "inertia_full", false)?
+        .ok_or_else(|| {
+            e.error(
+                "inertia_full",
+                "missing: give `inertia_diag_full` [Ixx, Iyy, Izz] or `inertia_full` (9 values, \
+                 row-major), kg*m^2 about the propellant's own CM when full",
+            )
+        })?;
+    let j_empty = e
+        .inertia("inertia_diag_empty", "inertia_empty", false)?
+        .unwrap_or([0.0; 9]);
+    Ok(Parsed {
+        name: e.name.clone(),
+        propellant: Some(mass_full),
+        fixed_mass: 0.0,
+        x_full,
+        x_empty,
+        y: offset[0],
+        z: offset[1],
+        j_full,
+        j_empty,
+    })
+}
+
+impl ComponentMass {
+    fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
+        let p = Params::new(ctx.params, "component_mass", &PARAMS[..1])?;
+        let list: Vec<Value> = p.required("components")?;
+        if list.is_empty() {
+            return Err(ModelError::parameter(
+                "parameter `components` must list at least one component",
+            ));
+        }
+        let entries = list
+            .iter()
+            .enumerate()
+            .map(|(k, v)| Entry::new("components", "component", k, v))
+            .collect::<Result<Vec<_>, _>>()?;
+        check_unique(&entries)?;
+        let parsed = entries.iter().map(parse).collect::<Result<Vec<_>, _>>()?;
+        if parsed.iter().all(|c| c.propellant.is_some()) {
+            return Err(ModelError::parameter(
+                "parameter `components`: every component is propellant, so the mass would be \
+                 zero once they are empty: give at least one non-propellant component",
+            ));
+        }
+
+        let mass_out = d.output("mass", "kg", "vehicle mass (sum of the components), kg");
+        let cm_station_out = d
+            .port(
+                "cm_station",
+                1,
+                "m",
+                "station",
+                "station of the composite centre of mass, m aft of the nose along body x",
+            )
+            .output();
+        let inertia_out = d
+            .port(
+                "inertia",
+                9,
+                "kg*m^2",
+                "body",
+                "inertia tensor about the current composite CM, body axes, row-major, kg*m^2",
+            )
+            .output();
+        let inertia_rate_out = d
+            .port(
+                "inertia_rate",
+                9,
+                "kg*m^2/s",
+                "body",
+                "d/dt of `inertia` in body axes (analytic, including the CM's motion through \
+                 the structure; negative during a burn), row-major, kg*m^2/s",
+            )
+            .stage(1)
+            .output();
+        let cm_station_rate_out = d
+            .port(
+                "cm_station_rate",
+                1,
+                "m/s",
+                "station",
+                "d/dt of `cm_station` (analytic), m/s",
+            )
+            .stage(1)
+            .output();
+        let mass_rate_out = d
+            .port(
+                "mass_rate",
+                1,
+                "kg/s",
+                "none",
+                "d/dt of `mass` = -(sum of the propellant flows), kg/s",
+            )
+            .stage(1)
+            .output();
+
+        let mut components = Vec::with_capacity(parsed.len());
+        for c in parsed {
+            let source = match c.propellant {
+                None => Source::Fixed(c.fixed_mass),
+                Some(mass_full) => Source::Propellant {
+                    mass_in: d
+                        .port(
+                            &format!("{}_mass", c.name),
+                            1,
+                            "kg",
+                            "none",
+                            &format!(
+                                "remaining propellant of component `{}`, kg (connect to a \
+                                 motor's `propellant_mass` state)",
+                                c.name
+                            ),
+                        )
+                        .input(),
+                    flow_in: d
+                        .port(
+                            &format!("{}_flow", c.name),
+                            1,
+                            "kg/s",
+                            "none",
+                            &format!(
+                                "propellant flow leaving component `{}`, kg/s >= 0 (connect to \
+                                 the motor's `mass_flow` output)",
+                                c.name
+                            ),
+                        )
+                        .stage(1)
+                        .input(),
+                    mass_full,
+                },
+            };
+            components.push(Component {
+                name: c.name,
+                source,
+                x_full: c.x_full,
+                x_empty: c.x_empty,
+                y: c.y,
+                z: c.z,
+                j_full: c.j_full,
+                j_empty: c.j_empty,
+            });
+        }
+        let model = ComponentMass {
+            components,
+            mass_out,
+            cm_station_out,
+            inertia_out,
+            inertia_rate_out,
+            cm_station_rate_out,
+            mass_rate_out,
+        };
+        for (fill, what) in [(1.0, "full"), (0.0, "empty")] {
+            let c = model.compose(
+                |c| match c.source {
+                    Source::Propellant { mass_full, .. } => (fill * mass_full, 0.0),
+                    Source::Fixed(_) => (0.0, 0.0),
+                },
+                false,
+            );
+            tensor::check(&c.inertia, true).map_err(|m| {
+                ModelError::parameter(format!(
+                    "parameter `components`: the composite inertia about the CM with every \
+                     propellant component {what} is {:?} kg*m^2: {m} (point masses on one line \
+                     have no moment about it: give the components their own inertia)",
+                    c.inertia
+                ))
+            })?;
+        }
+        Ok(Box::new(model))
+    }
+
+    /// The composite, with each component's propellant mass and flow from `values`
+    /// (rates zero unless `rates`).
+    fn compose(&self, values: impl Fn(&Component) -> (f64, f64), rates: bool) -> Composite {
+        let (mut m_sum, mut mx, mut my, mut mz) = (0.0, 0.0, 0.0, 0.0);
+        let (mut m_dot_sum, mut mx_dot, mut my_dot, mut mz_dot) = (0.0, 0.0, 0.0, 0.0);
+        for c in &self.components {
+            let (raw, flow) = values(c);
+            let n = c.at(raw, flow, rates);
+            m_sum += n.m;
+            mx += n.m * n.x;
+            my += n.m * c.y;
+            mz += n.m * c.z;
+            m_dot_sum += n.m_dot;
+            // d(m x)/dt = dm/dt x + m dx/dt (y, z fixed).
+            mx_dot += n.m_dot * n.x + n.m * n.x_dot;
+            my_dot += n.m_dot * c.y;
+            mz_dot += n.m_dot * c.z;
+        }
+        let xc = mx / m_sum;
+        let yc = my / m_sum;
+        let zc = mz / m_sum;
+        // d(sum m x / M)/dt = (d(sum m x)/dt - dM/dt x_cm) / M
+        //                   = sum [dm_i/dt (x_i - x_cm) + m_i dx_i/dt] / M.
+        let xc_dot = (mx_dot - m_dot_sum * xc) / m_sum;
+        let yc_dot = (my_dot - m_dot_sum * yc) / m_sum;
+        let zc_dot = (mz_dot - m_dot_sum * zc) / m_sum;
+        let mut inertia = [0.0; 9];
+        let mut inertia_rate = [0.0; 9];
+        for c in &self.components {
+            let (raw, flow) = values(c);
+            let n = c.at(raw, flow, rates);
+            let r = [-(n.x - xc), c.y - yc, c.z - zc];
+            let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            let rd = [-(n.x_dot - xc_dot), -yc_dot, -zc_dot];
+            let r_rd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2];
+            for a in 0..3 {
+                for b in 0..3 {
+                    let k = 3 * a + b;
+                    let delta = if a == b { 1.0 } else { 0.0 };
+                    let s = delta * rr - r[a] * r[b];
+                    inertia[k] += n.j[k] + n.m * s;
+                    if rates {
+                        let s_dot = delta * 2.0 * r_rd - rd[a] * r[b] - r[a] * rd[b];
+                        inertia_rate[k] += n.j_dot[k] + n.m_dot * s + n.m * s_dot;
+                    }
+                }
+            }
+        }
+        Composite {
+            mass: m_sum,
+            cm_station: xc,
+            inertia,
+            mass_rate: m_dot_sum,
+            cm_station_rate: xc_dot,
+            inertia_rate,
+        }
+    }
+
+    /// Refuse a propellant input above its component's `mass_full` (the motor holds more than
+    /// the component scales): the outputs would be held at full while the motor burns.
+    fn check_fill(&self, input: impl Fn(Input) -> f64) -> Result<(), ModelError> {
+        for c in &self.components {
+            if let Source::Propellant {
+                mass_in, mass_full, ..
+            } = c.source
+            {
+                let m = input(mass_in);
+                if m > mass_full * (1.0 + OVERFILL_RTOL) {
+                    return Err(ModelError::parameter(format!(
+                        "component `{name}`: its input `{name}_mass` is {m} kg, more than its \
+                         `mass_full` {mass_full} kg (the motor holds more propellant than the \
+                         component scales)",
+                        name = c.name
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Model for ComponentMass {
+    fn initialise(&mut self, io: &mut IoMut<'_>) -> Result<(), ModelError> {
+        self.check_fill(|h| io.scalar(h))
+    }
+
+    fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
+        let rates = io.stage() >= 1;
+        let c = self.compose(
+            |c| match c.source {
+                Source::Propellant {
+                    mass_in, flow_in, ..
+                } => (
+                    io.scalar(mass_in),
+                    if rates { io.scalar(flow_in) } else { 0.0 },
+                ),
+                Source::Fixed(_) => (0.0, 0.0),
+            },
+            rates,
+        );
+        if rates {
+            io.set(self.inertia_rate_out, &c.inertia_rate);
+            io.set_scalar(self.cm_station_rate_out, c.cm_station_rate);
+            io.set_scalar(self.mass_rate_out, c.mass_rate);
+        } else {
+            io.set_scalar(self.mass_out, c.mass);
+            io.set_scalar(self.cm_station_out, c.cm_station);
+            io.set(self.inertia_out, &c.inertia);
+        }
+        Ok(())
+    }
+
+    fn step_accepted(&mut self, io: &Io<'_>) -> Result<(), ModelError> {
+        self.check_fill(|h| io.scalar(h))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_util::{self, create_error, evaluate, inputs, rel_err};
+    use rts_plugin_api::decl::PortRole;
+    use rts_plugin_api::instance::StaticInstance;
+    use serde_json::json;
+
+    fn create(params: serde_json::Value) -> StaticInstance {
+        test_util::create("component_mass", params).unwrap()
+    }
+
+    fn err(params: serde_json::Value) -> String {
+        create_error("component_mass", params).message
+    }
+
+    fn matrix_close(got: &[f64; 9], want: &[f64; 9], tol: f64) {
+        let e = rel_err(got, want);
+        assert!(
+            e <= tol,
+            "got {got:?}\nwant {want:?}\nrelative error {e:e} > {tol:e}"
+        );
+    }
+
+    #[test]
+    fn ports_follow_the_contract() {
+        let inst = create(serde_json::from_str(COMPONENT_MASS.example_params).unwrap());
+        use PortRole::{Input as I, Output as O};
+        let s = |n: &str, r, size, u: &str, f: &str, st| {
+            (n.to_string(), r, size, u.to_string(), f.to_string(), st)
+        };
+        assert_eq!(
+            test_util::signature(&inst),
+            vec![
+                s("mass", O, 1, "kg", "none", 0),
+                s("cm_station", O, 1, "m", "station", 0),
+                s("inertia", O, 9, "kg*m^2", "body", 0),
+                s("inertia_rate", O, 9, "kg*m^2/s", "body", 1),
+                s("cm_station_rate", O, 1, "m/s", "station", 1),
+                s("mass_rate", O, 1, "kg/s", "none", 1),
+                s("motor_mass", I, 1, "kg", "none", 0),
+                s("motor_flow", I, 1, "kg/s", "none", 1),
+            ]
+        );
+    }
+
+    /// Two point-like masses: m1 = 2 kg at station 1 m on the axis, m2 = 3 kg at station
+    /// 3.5 m with y = 0.4 m. By hand: x_cm = (2 + 10.5) / 5 = 2.5 m; about the CM the pair is
+    /// the reduced mass mu = m1 m2 / M = 1.2 kg at the separation d = r1 - r2 = (2.5, -0.4, 0)
+    /// m (body x forward: station 1 is 1.5 m ahead of the CM), so
+    /// I = mu (|d|^2 1 - d d^T): Ixx = 1.2 * 0.16 = 0.192, Iyy = 1.2 * 6.25 = 7.5,
+    /// Izz = 1.2 * 6.41 = 7.692, Ixy = -1.2 * (2.5 * -0.4) = +1.2; plus the own inertias
+    /// (1e-3 .. 3e-3). Tolerance 1e-14 relative: a handful of roundings of O(1) numbers.
+    #[test]
+    fn two_point_like_components_compose_by_the_parallel_axis_theorem() {
+        let own1 = [1e-3, 2e-3, 3e-3];
+        let own2 = [3e-3, 2e-3, 1e-3];
+        let inst = create(json!({"components": [
+            {"name": "a", "mass": 2.0, "cm_station": 1.0, "inertia_diag": own1},
+            {"name": "b", "mass": 3.0, "cm_station": 3.5, "cm_offset": [0.4, 0.0],
+             "inertia_diag": own2}
+        ]}));
+        let out = evaluate(&inst, 0.0, &[]).unwrap();
+        assert_eq!(out.scalar("mass"), 5.0);
+        assert!((out.scalar("cm_station") - 2.5).abs() < 1e-15);
+        let want = [
+            0.192 + own1[0] + own2[0],
+            1.2,
+            0.0,
+            1.2,
+            7.5 + own1[1] + own2[1],
+            0.0,
+            0.0,
+            0.0,
+            7.692 + own1[2] + own2[2],
+        ];
+        matrix_close(&out.m3("inertia"), &want, 1e-14);
+        // No propellant: every rate is exactly zero.
+        assert_eq!(out.get("inertia_rate"), &[0.0; 9]);
+        assert_eq!(out.scalar("cm_station_rate"), 0.0);
+        assert_eq!(out.scalar("mass_rate"), 0.0);
+    }
+
+    /// A symmetric stack: equal masses 10 kg at stations 2 and 6 m around a 20 kg middle at
+    /// 4 m, and two 5 kg side masses at y = +-0.5 m at station 4 m. The CM is at station 4 on
+    /// the axis; Ixx = sum Jxx + 2 * 5 * 0.25 = sum Jxx + 2.5, Iyy = sum Jyy + 2 * 10 * 4 =
+    /// sum Jyy + 80, Izz = sum Jzz + 80 + 2.5, and every product of inertia is zero (to
+    /// rounding: 1e-13 of the largest element).
+    #[test]
+    fn symmetric_stack_has_its_cm_at_the_middle_and_no_products() {
+        let j = [1.0, 2.0, 2.0];
+        let inst = create(json!({"components": [
+            {"name": "fwd", "mass": 10.0, "cm_station": 2.0, "inertia_diag": j},
+            {"name": "mid", "mass": 20.0, "cm_station": 4.0, "inertia_diag": j},
+            {"name": "aft", "mass": 10.0, "cm_station": 6.0, "inertia_diag": j},
+            {"name": "left", "mass": 5.0, "cm_station": 4.0, "cm_offset": [-0.5, 0.0],
+             "inertia_diag": [0.0, 0.0, 0.0]},
+            {"name": "right", "mass": 5.0, "cm_station": 4.0, "cm_offset": [0.5, 0.0],
+             "inertia_diag": [0.0, 0.0, 0.0]}
+        ]}));
+        let out = evaluate(&inst, 0.0, &[]).unwrap();
+        assert_eq!(out.scalar("mass"), 50.0);
+        assert!((out.scalar("cm_station") - 4.0).abs() < 1e-15);
+        let want = tensor::diag([3.0 + 2.5, 6.0 + 80.0, 6.0 + 82.5]);
+        matrix_close(&out.m3("inertia"), &want, 1e-13);
+    }
+
+    /// A vehicle with every feature: lateral offsets, full tensors with products, a
+    /// propellant grain whose CM moves and whose inertia falls to a non-zero empty value, and
+    /// a tank at a fixed station with the default zero empty inertia.
+    fn rich_vehicle() -> StaticInstance {
+        create(json!({"components": [
+            {"name": "structure", "mass": 150.0, "cm_station": 3.0, "cm_offset": [0.02, -0.01],
+             "inertia": [8.0, 0.3, -0.2, 0.3, 300.0, 0.5, -0.2, 0.5, 304.0]},
+            {"name": "payload", "mass": 40.0, "cm_station": 0.8, "inertia_diag": [1.5, 6.0, 6.5]},
+            {"name": "grain", "propellant": true, "mass_full": 500.0,
+             "cm_station_full": 5.0, "cm_station_empty": 5.2, "cm_offset": [0.0, 0.01],
+             "inertia_full": [25.0, 0.1, 0.0, 0.1, 420.0, 0.0, 0.0, 0.0, 421.0],
+             "inertia_diag_empty": [1.0, 2.0, 2.0]},
+            {"name": "tank", "propellant": true, "mass_full": 80.0, "cm_station": 2.2,
+             "cm_offset": [-0.05, 0.0], "inertia_diag_full": [2.0, 9.0, 9.0]}
+        ]}))
+    }
+
+    /// Rates vs central finite differences of the outputs along a consistent flow: the
+    /// masses fall at the flows (grain 40 kg/s, tank 3 kg/s), m(t) = m0 - f t, sampled up to
+    /// 1 s before the grain burns out. The outputs are rational in t with a time scale
+    /// T = m / f >= 1 s; with h = 2e-4 s the central difference's truncation error is
+    /// ~ (h/T)^2 / 6 < 1e-8 relative and its rounding error ~ 1e-16 * |I| / (h |dI/dt|) ~ 1e-11,
+    /// so 1e-7 relative (to the largest element) has margin. Measured: inertia_rate 8.6e-10,
+    /// cm_station_rate 1.1e-9, mass_rate 6.8e-12. Dropping any one term (dJ/dt, dm/dt S(r),
+    /// m dS/dt, m dx/dt in dx_cm/dt, or the grain's CM travel) makes the error 0.2 .. 0.9; the
+    /// CM-motion part of dr/dt sums to zero (sum m_i r_i = 0) and is not detectable here.
+    #[test]
+    fn rates_match_central_differences_along_a_consistent_flow() {
+        let inst = rich_vehicle();
+        let (g0, gf, t0, tf) = (480.0, 40.0, 70.0, 3.0);
+        let at = |t: f64| {
+            inputs(
+                &inst,
+                &[
+                    ("grain_mass", g0 - gf * t),
+                    ("grain_flow", gf),
+                    ("tank_mass", t0 - tf * t),
+                    ("tank_flow", tf),
+                ],
+            )
+        };
+        let h = 2e-4;
+        let mut worst = [0.0_f64; 3];
+        for t in [0.0, 2.5, 7.0, 11.0] {
+            let now = evaluate(&inst, t, &at(t)).unwrap();
+            let plus = evaluate(&inst, t + h, &at(t + h)).unwrap();
+            let minus = evaluate(&inst, t - h, &at(t - h)).unwrap();
+            let fd = |name: &str| -> Vec<f64> {
+                plus.get(name)
+                    .iter()
+                    .zip(minus.get(name))
+                    .map(|(p, m)| (p - m) / (2.0 * h))
+                    .collect()
+            };
+            let e_i = rel_err(now.get("inertia_rate"), &fd("inertia"));
+            let e_x = rel_err(now.get("cm_station_rate"), &fd("cm_station"));
+            let e_m = rel_err(now.get("mass_rate"), &fd("mass"));
+            eprintln!("t = {t}: inertia_rate {e_i:e}, cm_station_rate {e_x:e}, mass_rate {e_m:e}");
+            for (w, e) in worst.iter_mut().zip([e_i, e_x, e_m]) {
+                *w = w.max(e);
+            }
+            assert_eq!(now.scalar("mass_rate"), -(gf + tf));
+            // Negative during a burn.
+            let ir = now.m3("inertia_rate");
+            assert!(ir[0] < 0.0 && ir[4] < 0.0 && ir[8] < 0.0, "{ir:?}");
+            // The grain (aft of the CM) empties faster than its CM moves aft: the CM moves
+            // forward (-0.031 m/s at t = 0 .. -0.33 m/s at t = 11 s).
+            assert!(
+                now.scalar("cm_station_rate") < -0.03,
+                "{}",
+                now.scalar("cm_station_rate")
+            );
+        }
+        eprintln!("worst relative errors: {worst:?}");
+        assert!(worst.iter().all(|&e| e < 1e-7), "{worst:?}");
+    }
+
+    /// models.md's closed-form premise: constant flow, prescribed laws I_x = I0 - mdot k^2 t
+    /// and I_t = I0t - mdot k_t^2 t with the CM fixed. A structure and a single propellant
+    /// component both at station 2 m (so the CM never moves), the propellant's own inertia
+    /// m_full diag(k^2, k_t^2, k_t^2) when full and zero when empty, reproduce them: the
+    /// inertia follows the laws to rounding (1e-14 relative), the rate is exactly
+    /// -mdot diag(k^2, k_t^2, k_t^2) (1e-14) and the CM rate is zero.
+    #[test]
+    fn single_propellant_component_at_the_cm_gives_the_closed_form_law() {
+        let (mf, k2, kt2, mdot) = (100.0, 0.04, 0.9, 4.0);
+        let (ix_s, it_s) = (3.0, 50.0);
+        let inst = create(json!({"components": [
+            {"name": "case", "mass": 30.0, "cm_station": 2.0, "inertia_diag": [ix_s, it_s, it_s]},
+            {"name": "grain", "propellant": true, "mass_full": mf, "cm_station": 2.0,
+             "inertia_diag_full": [mf * k2, mf * kt2, mf * kt2]}
+        ]}));
+        let (i0, i0t) = (ix_s + mf * k2, it_s + mf * kt2);
+        for t in [0.0, 5.0, 12.5, 24.9] {
+            let io = inputs(
+                &inst,
+                &[("grain_mass", mf - mdot * t), ("grain_flow", mdot)],
+            );
+            let out = evaluate(&inst, t, &io).unwrap();
+            assert_eq!(out.scalar("cm_station"), 2.0);
+            assert_eq!(out.scalar("cm_station_rate"), 0.0);
+            let law = tensor::diag([
+                i0 - mdot * k2 * t,
+                i0t - mdot * kt2 * t,
+                i0t - mdot * kt2 * t,
+            ]);
+            matrix_close(&out.m3("inertia"), &law, 1e-14);
+            let rate = tensor::diag([-mdot * k2, -mdot * kt2, -mdot * kt2]);
+            matrix_close(&out.m3("inertia_rate"), &rate, 1e-14);
+        }
+    }
+
+    /// Past burnout (a trial step overshooting) the mass is held at empty and its rate is 0;
+    /// at full with the flow not yet started nothing moves.
+    #[test]
+    fn propellant_is_held_at_its_ends() {
+        let inst = rich_vehicle();
+        let empty = evaluate(
+            &inst,
+            0.0,
+            &inputs(&inst, &[("grain_mass", 0.0), ("tank_mass", 0.0)]),
+        )
+        .unwrap();
+        let over = evaluate(
+            &inst,
+            0.0,
+            &inputs(
+                &inst,
+                &[
+                    ("grain_mass", -0.5),
+                    ("grain_flow", 40.0),
+                    ("tank_mass", -1e-9),
+                    ("tank_flow", 3.0),
+                ],
+            ),
+        )
+        .unwrap();
+        assert_eq!(over.get("inertia"), empty.get("inertia"));
+        assert_eq!(over.scalar("mass"), 190.0);
+        assert_eq!(over.get("inertia_rate"), &[0.0; 9]);
+        assert_eq!(over.scalar("mass_rate"), 0.0);
+        assert_eq!(held_rate(0.0, -1.0, 5.0), 0.0);
+        assert_eq!(held_rate(0.0, 1.0, 5.0), 1.0);
+        assert_eq!(held_rate(5.0, -1.0, 5.0), -1.0);
+        assert_eq!(held_rate(5.0, 1.0, 5.0), 0.0);
+        assert_eq!(held_rate(6.0, -1.0, 5.0), 0.0);
+    }
+
+    #[test]
+    fn a_motor_holding_more_than_mass_full_is_refused() {
+        let mut inst = rich_vehicle();
+        let ok = inputs(&inst, &[("grain_mass", 500.0), ("tank_mass", 80.0)]);
+        test_util::check_call(&mut inst, &ok, false).unwrap();
+        let bad = inputs(&inst, &[("grain_mass", 500.0), ("tank_mass", 81.0)]);
+        for accepted in [false, true] {
+            let e = test_util::check_call(&mut inst, &bad, accepted).unwrap_err();
+            assert!(
+                e.message.contains("`tank`") && e.message.contains("`mass_full`"),
+                "{e}"
+            );
+        }
+    }
+
+    /// Each error names the component (by name and index) and the field.
+    #[test]
+    fn parameter_errors_name_the_component_and_field() {
+        let s = |extra: serde_json::Value| {
+            let mut c = json!({"name": "body", "mass": 10.0, "cm_station": 1.0,
+                               "inertia_diag": [1.0, 2.0, 2.0]});
+            for (k, v) in extra.as_object().unwrap() {
+                if v.is_null() {
+                    c.as_object_mut().unwrap().remove(k);
+                } else {
+                    c[k] = v.clone();
+                }
+            }
+            json!({"components": [
+                {"name": "base", "mass": 1.0, "cm_station": 0.0, "inertia_diag": [1.0, 1.0, 1.0]},
+                c
+            ]})
+        };
+        let p = |extra: serde_json::Value| {
+            let mut c = json!({"name": "body", "propellant": true, "mass_full": 10.0,
+                               "cm_station": 1.0, "inertia_diag_full": [1.0, 2.0, 2.0]});
+            for (k, v) in extra.as_object().unwrap() {
+                if v.is_null() {
+                    c.as_object_mut().unwrap().remove(k);
+                } else {
+                    c[k] = v.clone();
+                }
+            }
+            json!({"components": [
+                {"name": "base", "mass": 1.0, "cm_station": 0.0, "inertia_diag": [1.0, 1.0, 1.0]},
+                c
+            ]})
+        };
+        let cases: Vec<(serde_json::Value, &str)> = vec![
+            (s(json!({"mass": 0.0})), "`mass`"),
+            (s(json!({"mass": -3.0})), "`mass`"),
+            (s(json!({"mass": null})), "`mass`"),
+            (s(json!({"mass": "heavy"})), "`mass`"),
+            (s(json!({"cm_station": null})), "`cm_station`"),
+            (s(json!({"cm_offset": [0.1]})), "`cm_offset`"),
+            (s(json!({"inertia_diag": null})), "`inertia`"),
+            (
+                s(json!({"inertia_diag": [1.0, -2.0, 2.0]})),
+                "`inertia_diag`",
+            ),
+            (
+                s(json!({"inertia_diag": [5.0, 1.0, 1.0]})),
+                "`inertia_diag`",
+            ),
+            (
+                s(json!({"inertia": [1, 0, 0, 0, 1, 0, 0, 0, 1]})),
+                "`inertia`",
+            ),
+            (
+                s(json!({"inertia_diag": null, "inertia": [1, 0.5, 0, 0, 1, 0, 0, 0, 1]})),
+                "`inertia`",
+            ),
+            (s(json!({"mass_full": 3.0})), "`mass_full`"),
+            (p(json!({"mass_full": 0.0})), "`mass_full`"),
+            (p(json!({"mass": 3.0})), "`mass`"),
+            (p(json!({"cm_station": null})), "`cm_station`"),
+            (p(json!({"cm_station_full": 1.0})), "`cm_station`"),
+            (
+                p(json!({"cm_station": null, "cm_station_full": 1.0})),
+                "`cm_station_empty`",
+            ),
+            (p(json!({"inertia_diag_full": null})), "`inertia_full`"),
+            (
+                p(json!({"inertia_diag_empty": [-1.0, 0.0, 0.0]})),
+                "`inertia_diag_empty`",
+            ),
+            (
+                p(json!({"inertia_full": [1, 0, 0, 0, 1, 0, 0, 0, 1]})),
+                "`inertia_full`",
+            ),
+        ];
+        for (params, field) in cases {
+            let m = err(params.clone());
+            assert!(
+                m.contains("component `body` (components[1])") && m.contains(field),
+                "{params}: {m}"
+            );
+        }
+    }
+
+    #[test]
+    fn list_level_errors() {
+        let one = json!({"name": "a", "mass": 1.0, "cm_station": 0.0, "inertia_diag": [1, 1, 1]});
+        let m = err(json!({"components": [one, one]}));
+        assert!(
+            m.contains("component `a` (components[1])") && m.contains("`name`"),
+            "{m}"
+        );
+        let m = err(json!({"components": [one, {"name": "b c", "mass": 1.0}]}));
+        assert!(m.contains("components[1]") && m.contains("`name`"), "{m}");
+        let m = err(json!({"components": [one, {"mass": 1.0}]}));
+        assert!(m.contains("components[1]") && m.contains("`name`"), "{m}");
+        let m = err(json!({"components": []}));
+        assert!(m.contains("`components`"), "{m}");
+        let m = err(json!({}));
+        assert!(m.contains("`components`"), "{m}");
+        let m = err(json!({"components": [one], "mass": 3}));
+        assert!(m.contains("unknown parameter `mass`"), "{m}");
+        let m = err(
+            json!({"components": [{"name": "p", "propellant": true, "mass_full": 1.0,
+            "cm_station": 0.0, "inertia_diag_full": [1, 1, 1]}]}),
+        );
+        assert!(m.contains("non-propellant"), "{m}");
+        // Two point masses on the axis have no roll inertia: the composite is refused.
+        let m = err(json!({"components": [
+            {"name": "a", "mass": 1.0, "cm_station": 0.0, "inertia_diag": [0, 0, 0]},
+            {"name": "b", "mass": 1.0, "cm_station": 1.0, "inertia_diag": [0, 0, 0]}
+        ]}));
+        assert!(
+            m.contains("composite") && m.contains("positive definite"),
+            "{m}"
+        );
+    }
+}
