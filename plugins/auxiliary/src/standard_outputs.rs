@@ -502,11 +502,10 @@ mod tests {
     use rts_environment::{gravity, us76};
     use rts_plugin_api::decl::{PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Library, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind, Library};
     use serde_json::json;
     use std::collections::HashMap;
     use std::path::{Path, PathBuf};
-    use std::sync::Arc;
 
     const OMEGA: f64 = 7.292_115e-5;
     /// GM and J2 of the core NESC sims (NESC README).
@@ -532,14 +531,7 @@ mod tests {
         kind: &str,
         params: serde_json::Value,
     ) -> Result<Harness, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "x",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("x", Arc::new(|_, _, _| {})),
-        };
-        let inst = StaticInstance::create(library, &ctx)?;
+        let inst = rts_plugin_api::testing::create(library, kind, params.clone())?;
         let decl = inst.declaration().clone();
         let mut offsets = HashMap::new();
         for (roles, key) in [

@@ -682,9 +682,8 @@ pub(crate) mod harness {
     use nalgebra::{Matrix3, Vector3};
     use rts_plugin_api::decl::{PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, CreateContext, Logger, ModelError};
+    use rts_plugin_api::{Buffers, ModelError};
     use std::collections::HashMap;
-    use std::sync::Arc;
 
     pub const WGS84_A: f64 = 6_378_137.0;
     pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
@@ -706,14 +705,7 @@ pub(crate) mod harness {
 
     /// An instance of `kind` with WGS-84 constants set and zero other inputs.
     pub fn create(kind: &str, params: serde_json::Value) -> Result<Harness, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "x",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("x", Arc::new(|_, _, _| {})),
-        };
-        let inst = StaticInstance::create(&crate::LIBRARY, &ctx)?;
+        let inst = rts_plugin_api::testing::create(&crate::LIBRARY, kind, params.clone())?;
         let decl = inst.declaration().clone();
         let mut layout = HashMap::new();
         for (roles, key) in [

@@ -1020,11 +1020,10 @@ mod tests {
     use rts_environment::gravity;
     use rts_plugin_api::decl::{PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
     use std::collections::HashMap;
     use std::path::{Path, PathBuf};
-    use std::sync::Arc;
 
     const FT: f64 = 0.3048;
     const WGS84_A: f64 = 6_378_137.0;
@@ -1059,14 +1058,7 @@ mod tests {
     }
 
     fn create(params: serde_json::Value) -> Result<Harness, ModelError> {
-        let ctx = CreateContext {
-            kind: "six_dof_euler231",
-            instance: "motion",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("motion", Arc::new(|_, _, _| {})),
-        };
-        let inst = StaticInstance::create(&LIBRARY, &ctx)?;
+        let inst = rts_plugin_api::testing::create(&LIBRARY, "six_dof_euler231", params.clone())?;
         let decl = inst.declaration().clone();
         let mut layout = HashMap::new();
         // key: (is_input, is_state, name); outputs are (false, false, name)

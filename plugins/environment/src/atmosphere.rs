@@ -109,19 +109,11 @@ mod tests {
     use crate::LIBRARY;
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
-    use std::sync::Arc;
+    use rts_plugin_api::{Buffers, ErrorKind};
 
     fn create() -> StaticInstance {
         let params = serde_json::json!({});
-        let ctx = CreateContext {
-            kind: "us76",
-            instance: "atm",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("atm", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx).unwrap()
+        rts_plugin_api::testing::create(&LIBRARY, "us76", params.clone()).unwrap()
     }
 
     fn evaluate(inst: &StaticInstance, h: f64) -> Result<[f64; 7], ModelError> {

@@ -299,8 +299,7 @@ mod tests {
     use crate::LIBRARY;
     use rts_plugin_api::decl::{PortRole, OUTPUT_ROLES, STATE_ROLES};
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
-    use std::sync::Arc;
+    use rts_plugin_api::{Buffers, ErrorKind};
 
     // The WGS-84 constants the NESC core sims used (shared/reference/nesc/README.md).
     const A: f64 = 6_378_137.0;
@@ -311,14 +310,7 @@ mod tests {
     const R_ROUND: f64 = 6_371_007.180_9;
 
     fn create(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "earth",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("earth", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, kind, params.clone())
     }
 
     /// Inputs in declaration order: position, a, f, GM, J2.

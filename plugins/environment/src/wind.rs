@@ -359,21 +359,13 @@ mod tests {
     use crate::LIBRARY;
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
-    use std::sync::Arc;
 
     const FT: f64 = 0.3048;
 
     fn create(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "wind",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("wind", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, kind, params.clone())
     }
 
     fn profile(params: serde_json::Value) -> StaticInstance {

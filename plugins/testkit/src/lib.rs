@@ -46,18 +46,10 @@ pub static LIBRARY: Library = Library {
 mod tests {
     use super::*;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, CreateContext, ErrorKind, Logger, ModelError, PortRole};
-    use std::sync::Arc;
+    use rts_plugin_api::{Buffers, ErrorKind, ModelError, PortRole};
 
     fn create(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "x",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("x", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, kind, params.clone())
     }
 
     /// Buffers sized from the declaration: (inputs, states, outputs, derivatives).
