@@ -510,5 +510,9 @@ fn a_disabled_models_state_is_frozen_and_readable() {
     assert_eq!(times[last], 2.0);
     let frozen = (-1.0_f64).exp();
     assert!((x[last] - frozen).abs() < 1e-10, "x(2) = {}", x[last]);
-    assert!((scaled[last] - 2.0 * frozen).abs() < 1e-10, "{}", scaled[last]);
+    assert!(
+        (scaled[last] - 2.0 * frozen).abs() < 1e-10,
+        "{}",
+        scaled[last]
+    );
 }

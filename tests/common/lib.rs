@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+pub mod nesc;
+
 /// The workspace root (the folder holding the top-level Cargo.toml).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -13,13 +15,18 @@ pub fn workspace_root() -> PathBuf {
 }
 
 /// The folder holding the built `rts` executable and the plugin libraries: the parent of the
-/// folder of the running test executable (`target/<profile>/deps/..`).
+/// folder of the running test executable (`target/<profile>/deps/..`), or the folder of the
+/// running binary of this package (`target/<profile>`, e.g. `nesc-report`).
 pub fn build_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("the test executable has a path");
-    exe.parent()
-        .and_then(Path::parent)
-        .expect("test executables live in target/<profile>/deps")
-        .to_path_buf()
+    let exe = std::env::current_exe().expect("the running executable has a path");
+    let dir = exe.parent().expect("the running executable is in a folder");
+    if dir.file_name().is_some_and(|n| n == "deps") {
+        dir.parent()
+            .expect("test executables live in target/<profile>/deps")
+            .to_path_buf()
+    } else {
+        dir.to_path_buf()
+    }
 }
 
 /// The built host executable; panics with the command to build it when missing

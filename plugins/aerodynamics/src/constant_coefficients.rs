@@ -2,14 +2,20 @@
 //! air-relative velocity and linear rate damping, as the NESC sphere and brick check-cases
 //! define them.
 //!
-//! With `v` the air-relative velocity in body axes, `V = |v|`, `qbar = rho V^2 / 2`:
+//! The model reads the air data written by the `air_data` kind (`velocity_air_body`,
+//! `airspeed`, `dynamic_pressure`, which account for the wind) and the body rates relative to
+//! the Earth from the dynamics. With `v` the air-relative velocity in body axes, `V` the
+//! airspeed (`|v|`) and `qbar` the dynamic pressure (`rho V^2 / 2`):
 //!
 //! * drag `F = -qbar S cd v / V` (zero when `V` is exactly 0);
 //! * damping `L = qbar S b clp (p b / 2V')`, `M = qbar S c cmq (q c / 2V')`,
-//!   `N = qbar S b cnr (r b / 2V')`, with `(p, q, r)` the body rates relative to the air (which
-//!   turns with the Earth) and `V' = max(V, min_airspeed)` (the NESC brick floors V at
-//!   0.5 ft/s in the non-dimensional rates only), moments about the centre of mass;
-//! * `mach = V / a`.
+//!   `N = qbar S b cnr (r b / 2V')`, with `(p, q, r)` the body rates relative to the air (the
+//!   rates relative to the Earth: the air turns with the Earth; a wind that varies in space
+//!   is taken as translating, not rotating, the air) and `V' = max(V, min_airspeed)` (the
+//!   NESC brick floors V at 0.5 ft/s in the non-dimensional rates only), moments about the
+//!   centre of mass.
+//!
+//! Mach number, dynamic pressure and airspeed are outputs of `air_data`, not of this model.
 
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc,
@@ -72,9 +78,10 @@ pub const CONSTANT_COEFFICIENTS: KindInfo = KindInfo {
     doc: "Constant aerodynamic coefficients about the centre of mass, body axes: drag \
           qbar S cd along minus the air-relative velocity, and rate damping moments \
           L = qbar S b clp (p b/2V), M = qbar S c cmq (q c/2V), N = qbar S b cnr (r b/2V) on \
-          the body rates relative to the air, V floored at min_airspeed in the rate terms \
-          only. Also outputs Mach number, dynamic pressure and airspeed. No wind: the \
-          air-relative velocity is the Earth-relative one.",
+          the body rates relative to the air (= relative to the Earth), V floored at \
+          min_airspeed in the rate terms only. Reads the air data (velocity_air_body, \
+          airspeed, dynamic_pressure) of an air_data model, so the wind is accounted for \
+          there.",
     params: PARAMS,
     example_params: r#"{"reference_area": 0.018241469, "cd": 0.1}"#,
     create: ConstantCoefficients::create,
@@ -82,15 +89,12 @@ pub const CONSTANT_COEFFICIENTS: KindInfo = KindInfo {
 
 /// An instance of kind `constant_coefficients`.
 pub struct ConstantCoefficients {
-    velocity: Input,
+    velocity_air: Input,
+    airspeed: Input,
+    dynamic_pressure: Input,
     rate: Input,
-    density: Input,
-    speed_of_sound: Input,
     force: Output,
     moment: Output,
-    mach: Output,
-    dynamic_pressure: Output,
-    airspeed: Output,
     area: f64,
     span: f64,
     chord: f64,
@@ -148,16 +152,25 @@ impl ConstantCoefficients {
             p.optional("min_airspeed")?.unwrap_or(DEFAULT_MIN_AIRSPEED),
         )?;
 
-        let velocity = d
+        let velocity_air = d
             .port(
-                "velocity_rel_body",
+                "velocity_air_body",
                 3,
                 "m/s",
                 "body",
-                "velocity of the centre of mass relative to the air (= relative to the Earth, \
-                 no wind), body axes, m/s",
+                "velocity of the centre of mass relative to the air (air_data), body axes, m/s",
             )
             .input();
+        let airspeed = d.input(
+            "airspeed",
+            "m/s",
+            "true airspeed |velocity_air_body| (air_data), m/s",
+        );
+        let dynamic_pressure = d.input(
+            "dynamic_pressure",
+            "Pa",
+            "dynamic pressure rho V^2 / 2 on the airspeed (air_data), Pa",
+        );
         let rate = d
             .port(
                 "rate_rel_earth_body",
@@ -168,8 +181,6 @@ impl ConstantCoefficients {
                  with the Earth), body axes, rad/s",
             )
             .input();
-        let density = d.input("density", "kg/m^3", "air density, kg/m^3");
-        let speed_of_sound = d.input("speed_of_sound", "m/s", "speed of sound, m/s");
         let force = d
             .port(
                 "force_body",
@@ -188,23 +199,13 @@ impl ConstantCoefficients {
                 "aerodynamic damping moment about the centre of mass, body axes, N*m",
             )
             .contribution();
-        let mach = d.output("mach", "1", "Mach number V/a, dimensionless");
-        let dynamic_pressure = d.output(
-            "dynamic_pressure",
-            "Pa",
-            "dynamic pressure rho V^2 / 2 on the air-relative speed, Pa",
-        );
-        let airspeed = d.output("airspeed", "m/s", "speed relative to the air |v|, m/s");
         Ok(Box::new(ConstantCoefficients {
-            velocity,
+            velocity_air,
+            airspeed,
+            dynamic_pressure,
             rate,
-            density,
-            speed_of_sound,
             force,
             moment,
-            mach,
-            dynamic_pressure,
-            airspeed,
             area,
             span,
             chord,
@@ -219,27 +220,25 @@ impl ConstantCoefficients {
 
 impl Model for ConstantCoefficients {
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let v = io.vector3(self.velocity);
+        let v = io.vector3(self.velocity_air);
+        let speed = io.scalar(self.airspeed);
+        let qbar = io.scalar(self.dynamic_pressure);
         let [p, q, r] = io.vector3(self.rate);
-        let rho = io.scalar(self.density);
-        let a = io.scalar(self.speed_of_sound);
-        if !(rho.is_finite() && rho >= 0.0) {
+        if !(speed.is_finite() && speed >= 0.0) {
             return Err(ModelError::domain(
-                "density is negative or not finite: no aerodynamic forces",
+                "airspeed is negative or not finite: no aerodynamic forces",
             ));
         }
-        if !(a.is_finite() && a > 0.0) {
+        if !(qbar.is_finite() && qbar >= 0.0) {
             return Err(ModelError::domain(
-                "speed_of_sound is not positive and finite: no Mach number",
+                "dynamic_pressure is negative or not finite: no aerodynamic forces",
             ));
         }
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        if !(speed.is_finite() && p.is_finite() && q.is_finite() && r.is_finite()) {
+        if !(v.iter().all(|x| x.is_finite()) && p.is_finite() && q.is_finite() && r.is_finite()) {
             return Err(ModelError::domain(
-                "velocity_rel_body or rate_rel_earth_body is not finite",
+                "velocity_air_body or rate_rel_earth_body is not finite",
             ));
         }
-        let qbar = 0.5 * rho * speed * speed;
         let qs = qbar * self.area;
 
         let drag = qs * self.cd;
@@ -263,9 +262,6 @@ impl Model for ConstantCoefficients {
 
         io.set(self.force, &force);
         io.set(self.moment, &moment);
-        io.set_scalar(self.mach, speed / a);
-        io.set_scalar(self.dynamic_pressure, qbar);
-        io.set_scalar(self.airspeed, speed);
         Ok(())
     }
 }
@@ -281,22 +277,29 @@ mod tests {
     use std::sync::Arc;
 
     const FT: f64 = 0.3048;
-    // NESC sphere: S = 0.1963495 ft^2, CD = 0.1.
+    // US customary units from their exact definitions.
+    const LBF: f64 = 0.453_592_37 * 9.806_65; // N
+    const LBF_FT2: f64 = LBF / (FT * FT); // Pa
+                                          // NESC sphere: S = 0.1963495 ft^2, CD = 0.1.
     const SPHERE_S: f64 = 0.1963495 * FT * FT;
     // NESC brick: S = 0.22222 ft^2, b = 0.33333 ft, c = 0.66667 ft, Clp = Cmq = Cnr = -1.
     const BRICK_S: f64 = 0.22222 * FT * FT;
     const BRICK_B: f64 = 0.33333 * FT;
     const BRICK_C: f64 = 0.66667 * FT;
 
-    fn create(params: serde_json::Value) -> Result<StaticInstance, ModelError> {
+    fn create_kind(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
         let ctx = CreateContext {
-            kind: "constant_coefficients",
+            kind,
             instance: "aero",
             body: "vehicle",
             params: &params,
             logger: Logger::new("aero", Arc::new(|_, _, _| {})),
         };
         StaticInstance::create(&LIBRARY, &ctx)
+    }
+
+    fn create(params: serde_json::Value) -> Result<StaticInstance, ModelError> {
+        create_kind("constant_coefficients", params)
     }
 
     fn sphere() -> StaticInstance {
@@ -311,16 +314,24 @@ mod tests {
         .unwrap()
     }
 
-    /// Outputs: force (3), moment (3), mach, qbar, airspeed.
+    /// Airspeed and dynamic pressure of an air-relative velocity `v` at density `rho`, by the
+    /// expressions of `air_data`.
+    fn air(v: [f64; 3], rho: f64) -> (f64, f64) {
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        (speed, 0.5 * rho * speed * speed)
+    }
+
+    /// Inputs: velocity_air_body (3), airspeed, dynamic_pressure, rate_rel_earth_body (3).
+    /// Outputs: force (3), moment (3).
     fn evaluate(
         inst: &StaticInstance,
         v: [f64; 3],
+        airspeed: f64,
+        qbar: f64,
         w: [f64; 3],
-        rho: f64,
-        a: f64,
-    ) -> Result<[f64; 9], ModelError> {
-        let inputs = [v[0], v[1], v[2], w[0], w[1], w[2], rho, a];
-        let mut outputs = [f64::NAN; 9];
+    ) -> Result<[f64; 6], ModelError> {
+        let inputs = [v[0], v[1], v[2], airspeed, qbar, w[0], w[1], w[2]];
+        let mut outputs = [f64::NAN; 6];
         inst.derivatives(Buffers {
             time: 0.0,
             stage: 0,
@@ -330,6 +341,17 @@ mod tests {
             derivatives: &mut [],
         })?;
         Ok(outputs)
+    }
+
+    /// `evaluate` with the airspeed and dynamic pressure of `v` at `rho`.
+    fn evaluate_at(
+        inst: &StaticInstance,
+        v: [f64; 3],
+        rho: f64,
+        w: [f64; 3],
+    ) -> Result<[f64; 6], ModelError> {
+        let (speed, qbar) = air(v, rho);
+        evaluate(inst, v, speed, qbar, w)
     }
 
     fn parameter_error(params: serde_json::Value, needle: &str) {
@@ -346,6 +368,7 @@ mod tests {
             .ports
             .iter()
             .map(|p| {
+                assert!(!p.doc.is_empty());
                 (
                     p.name.as_str(),
                     p.role,
@@ -356,37 +379,53 @@ mod tests {
                 )
             })
             .collect();
-        use PortRole::{Contribution as C, Input as I, Output as O};
+        use PortRole::{Contribution as C, Input as I};
         assert_eq!(
             got,
             vec![
-                ("velocity_rel_body", I, 3, "m/s", "body", 0),
+                ("velocity_air_body", I, 3, "m/s", "body", 0),
+                ("airspeed", I, 1, "m/s", "none", 0),
+                ("dynamic_pressure", I, 1, "Pa", "none", 0),
                 ("rate_rel_earth_body", I, 3, "rad/s", "body", 0),
-                ("density", I, 1, "kg/m^3", "none", 0),
-                ("speed_of_sound", I, 1, "m/s", "none", 0),
                 ("force_body", C, 3, "N", "body", 0),
                 ("moment_body", C, 3, "N*m", "body", 0),
-                ("mach", O, 1, "1", "none", 0),
-                ("dynamic_pressure", O, 1, "Pa", "none", 0),
-                ("airspeed", O, 1, "m/s", "none", 0),
             ]
         );
     }
 
+    /// The inputs are named and sized as the outputs of `air_data` (which writes them) and
+    /// the dynamics' `rate_rel_earth_body`, so that a flight model wires them by default.
+    #[test]
+    fn inputs_are_outputs_of_air_data() {
+        let air = create_kind("air_data", json!({})).unwrap();
+        for ip in sphere().declaration().ports.iter() {
+            if ip.role != PortRole::Input || ip.name == "rate_rel_earth_body" {
+                continue;
+            }
+            let src = air
+                .declaration()
+                .ports
+                .iter()
+                .find(|p| p.name == ip.name && p.role == PortRole::Output)
+                .unwrap_or_else(|| panic!("air_data writes no `{}`", ip.name));
+            assert_eq!(
+                (src.size, &src.unit, &src.frame),
+                (ip.size, &ip.unit, &ip.frame),
+                "{}",
+                ip.name
+            );
+        }
+    }
+
     /// Sphere at the NESC case 6 end state (about 264 m/s at 4.96 km): |F| = qbar S cd,
-    /// opposite v; qbar and Mach from their definitions.
+    /// opposite v.
     #[test]
     fn sphere_drag_is_qbar_s_cd_against_the_velocity() {
         let inst = sphere();
         let v = [30.0, -12.0, 262.0];
-        let (rho, a) = (0.7365, 320.5);
-        let out = evaluate(&inst, v, [0.1, 0.2, 0.3], rho, a).unwrap();
-        let speed = (30.0f64 * 30.0 + 12.0 * 12.0 + 262.0 * 262.0).sqrt();
-        let qbar = 0.5 * rho * speed * speed;
-        // Same expressions in the same order: exact.
-        assert_eq!(out[8], speed);
-        assert_eq!(out[7], qbar);
-        assert_eq!(out[6], speed / a);
+        let rho = 0.7365;
+        let out = evaluate_at(&inst, v, rho, [0.1, 0.2, 0.3]).unwrap();
+        let (speed, qbar) = air(v, rho);
         let f = (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]).sqrt();
         // |v/|v|| = 1 to a few ulp, so |F| = qbar S cd to a few ulp.
         assert!(
@@ -400,18 +439,105 @@ mod tests {
         assert_eq!(out[3..6], [0.0; 3]);
         // NESC case 6 at 30 s reports qbar 535.46 lbf/ft^2, Mach 0.82119, Fz -10.514 lbf;
         // at that qbar the sphere's drag is qbar S cd = 10.514 lbf.
-        let qbar_nesc = 535.46 * 47.880_258_98; // Pa
-        let drag_lbf = qbar_nesc * SPHERE_S * 0.1 / 4.448_221_615_260_5;
+        let qbar_nesc = 535.46 * LBF_FT2;
+        let drag_lbf = qbar_nesc * SPHERE_S * 0.1 / LBF;
         assert!((drag_lbf - 10.514).abs() < 5e-4, "drag {drag_lbf} lbf");
+    }
+
+    /// The force uses the given airspeed and dynamic pressure (those of `air_data`), not
+    /// values recomputed here: NESC case 7 at t = 0 (SIM 04's first row). The sphere is at
+    /// rest relative to the Earth, nose north, in a wind of 20 ft/s toward the east: the air
+    /// comes from the west, at (0, -20, 0) ft/s in body axes, so the drag pushes the sphere
+    /// east (+y) with qbar S cd. SIM 04 writes qbar 0.178137090242 lbf/ft^2 and
+    /// F_y = 0.00349771358773 lbf (12 digits), whose ratio is S cd with S = pi/16 ft^2 (the
+    /// exact 3 in radius) to 1e-12: the model's S = 0.1963495 ft^2 is 2.08e-7 smaller, so
+    /// F_y is within 2.1e-7 relative of SIM 04's (3e-7 allowed).
+    #[test]
+    fn wind_drag_at_nesc_case_7_start() {
+        let inst = sphere();
+        let qbar = 0.178_137_090_242 * LBF_FT2;
+        let out = evaluate(&inst, [0.0, -20.0 * FT, 0.0], 20.0 * FT, qbar, [0.0; 3]).unwrap();
+        assert_eq!(out[0], 0.0);
+        assert_eq!(out[2], 0.0);
+        let fy_lbf = out[1] / LBF;
+        assert_eq!(out[1], qbar * SPHERE_S * 0.1);
+        let rel = (fy_lbf - 0.003_497_713_587_73).abs() / 0.003_497_713_587_73;
+        assert!(rel < 3e-7, "F_y {fy_lbf} lbf ({rel:e} relative)");
+        // A dynamic pressure that is not rho V^2 / 2 of the velocity (e.g. a wind model's
+        // gust) is taken as given: twice the qbar, twice the force.
+        let twice = evaluate(
+            &inst,
+            [0.0, -20.0 * FT, 0.0],
+            20.0 * FT,
+            2.0 * qbar,
+            [0.0; 3],
+        );
+        assert_eq!(twice.unwrap()[1], 2.0 * out[1]);
+    }
+
+    /// With no wind, `air_data` followed by this model gives exactly what the model computed
+    /// when it derived airspeed and qbar from the Earth-relative velocity and the density
+    /// itself (the NESC results stay bit-identical).
+    #[test]
+    fn air_data_with_still_air_gives_the_former_forces_exactly() {
+        let air = create_kind("air_data", json!({})).unwrap();
+        let brick = brick();
+        let identity = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let (rho, a) = (0.4583126, 303.0);
+        let w = [0.17, -0.35, 0.52];
+        for v in [
+            [3.0, 4.0, 120.0],
+            [-0.01, 0.03, 0.02],
+            [250.0, -30.0, -140.0],
+        ] {
+            let mut inputs = Vec::new();
+            inputs.extend_from_slice(&v);
+            inputs.extend_from_slice(&[0.0; 3]);
+            inputs.extend_from_slice(&identity);
+            inputs.extend_from_slice(&identity);
+            inputs.extend_from_slice(&[rho, a]);
+            let mut air_out = [f64::NAN; 9];
+            air.derivatives(Buffers {
+                time: 0.0,
+                stage: 0,
+                inputs: &inputs,
+                states: &mut [],
+                outputs: &mut air_out,
+                derivatives: &mut [],
+            })
+            .unwrap();
+            // air_data outputs: velocity_air_body (3), airspeed, mach, dynamic_pressure, ...
+            let v_air = [air_out[0], air_out[1], air_out[2]];
+            let out = evaluate(&brick, v_air, air_out[3], air_out[5], w).unwrap();
+            // The former computation, written out (clp = cmq = cnr = -1).
+            let derivative = -1.0;
+            let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let qs = 0.5 * rho * speed * speed * BRICK_S;
+            let two_v = 2.0 * speed.max(DEFAULT_MIN_AIRSPEED);
+            let former = [
+                qs * BRICK_B * derivative * (w[0] * BRICK_B / two_v),
+                qs * BRICK_C * derivative * (w[1] * BRICK_C / two_v),
+                qs * BRICK_B * derivative * (w[2] * BRICK_B / two_v),
+            ];
+            assert_eq!(out[3..6], former, "{v:?}");
+            let sphere_out = evaluate(&sphere(), v_air, air_out[3], air_out[5], w).unwrap();
+            let drag = 0.5 * rho * speed * speed * SPHERE_S * 0.1;
+            let former = [
+                -drag * (v[0] / speed),
+                -drag * (v[1] / speed),
+                -drag * (v[2] / speed),
+            ];
+            assert_eq!(sphere_out[0..3], former, "{v:?}");
+        }
     }
 
     #[test]
     fn zero_airspeed_gives_zero_force() {
-        let out = evaluate(&sphere(), [0.0; 3], [0.5, 0.0, 0.0], 1.225, 340.0).unwrap();
-        assert_eq!(out, [0.0; 9]);
-        let out = evaluate(&brick(), [0.0; 3], [0.5, 0.2, -0.1], 1.225, 340.0).unwrap();
+        let out = evaluate(&sphere(), [0.0; 3], 0.0, 0.0, [0.5, 0.0, 0.0]).unwrap();
+        assert_eq!(out, [0.0; 6]);
+        let out = evaluate(&brick(), [0.0; 3], 0.0, 0.0, [0.5, 0.2, -0.1]).unwrap();
         // qbar = 0, so the damping vanishes too (V is floored only in p b / 2V).
-        assert_eq!(out, [0.0; 9]);
+        assert_eq!(out, [0.0; 6]);
     }
 
     /// Brick damping at the NESC case 3 start (rates 10, 20, 30 deg/s, 30 000 ft) with a
@@ -422,9 +548,9 @@ mod tests {
         let w = [10f64.to_radians(), 20f64.to_radians(), 30f64.to_radians()];
         let rho = 0.458_312_6;
         let v = [3.0, 4.0, 120.0];
-        let out = evaluate(&inst, v, w, rho, 303.0).unwrap();
-        let speed = (9.0f64 + 16.0 + 14_400.0).sqrt();
-        let qbar = 0.5 * rho * speed * speed;
+        let out = evaluate_at(&inst, v, rho, w).unwrap();
+        let (speed, qbar) = air(v, rho);
+        assert_eq!(speed, 14_425f64.sqrt());
         let expect = [
             -(qbar * BRICK_S * BRICK_B) * w[0] * BRICK_B / (2.0 * speed),
             -(qbar * BRICK_S * BRICK_C) * w[1] * BRICK_C / (2.0 * speed),
@@ -446,33 +572,39 @@ mod tests {
 
         // Below the floor the rate terms use min_airspeed (0.1524 m/s) but qbar the true V.
         let v = [0.0, 0.05, 0.0];
-        let out = evaluate(&inst, v, w, rho, 303.0).unwrap();
+        let out = evaluate_at(&inst, v, rho, w).unwrap();
         let qbar = 0.5 * rho * 0.05 * 0.05;
         let expect_l = qbar * BRICK_S * BRICK_B * -w[0] * BRICK_B / (2.0 * 0.1524);
         assert!((out[3] - expect_l).abs() <= 8.0 * f64::EPSILON * expect_l.abs());
     }
 
     #[test]
-    fn mach_and_dynamic_pressure() {
-        // 1 Mach at sea level: V = a = 340.294 m/s, qbar = 0.5 * 1.225 * 340.294^2.
-        let out = evaluate(&sphere(), [340.294, 0.0, 0.0], [0.0; 3], 1.225, 340.294).unwrap();
-        assert_eq!(out[6], 1.0);
-        assert_eq!(out[7], 0.5 * 1.225 * 340.294 * 340.294);
-        assert!((out[7] - 70_927.504).abs() < 1e-3, "qbar {}", out[7]);
-        assert_eq!(out[0], -(out[7] * SPHERE_S * 0.1));
+    fn drag_at_mach_1() {
+        // Mach 1 at sea level: V = 340.294 m/s along body x, qbar = 0.5 * 1.225 * V^2.
+        let v = [340.294, 0.0, 0.0];
+        let (speed, qbar) = air(v, 1.225);
+        assert!((qbar - 70_927.504).abs() < 1e-3, "qbar {qbar}");
+        let out = evaluate(&sphere(), v, speed, qbar, [0.0; 3]).unwrap();
+        assert_eq!(out[0], -(qbar * SPHERE_S * 0.1));
+        assert_eq!(out[1..6], [0.0; 5]);
     }
 
     #[test]
     fn bad_inputs_are_domain_errors() {
         let inst = sphere();
-        for (v, rho, a) in [
-            ([1.0, 0.0, 0.0], f64::NAN, 340.0),
-            ([1.0, 0.0, 0.0], -1.0, 340.0),
-            ([1.0, 0.0, 0.0], 1.2, 0.0),
-            ([f64::INFINITY, 0.0, 0.0], 1.2, 340.0),
+        let v = [1.0, 0.0, 0.0];
+        for (v, speed, qbar, w) in [
+            (v, f64::NAN, 0.6, [0.0; 3]),
+            (v, -1.0, 0.6, [0.0; 3]),
+            (v, f64::INFINITY, 0.6, [0.0; 3]),
+            (v, 1.0, f64::NAN, [0.0; 3]),
+            (v, 1.0, -0.6, [0.0; 3]),
+            ([f64::INFINITY, 0.0, 0.0], 1.0, 0.6, [0.0; 3]),
+            ([0.0, f64::NAN, 0.0], 1.0, 0.6, [0.0; 3]),
+            (v, 1.0, 0.6, [0.0, 0.0, f64::NAN]),
         ] {
-            let err = evaluate(&inst, v, [0.0; 3], rho, a).unwrap_err();
-            assert_eq!(err.kind, ErrorKind::Domain);
+            let err = evaluate(&inst, v, speed, qbar, w).unwrap_err();
+            assert_eq!(err.kind, ErrorKind::Domain, "{v:?} {speed} {qbar} {w:?}");
         }
     }
 
