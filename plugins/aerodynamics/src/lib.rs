@@ -2,7 +2,11 @@
 //! `air_data` ([`air_data`]), exported as the library `aerodynamics`.
 
 pub mod air_data;
+pub mod coefficient_tables;
 pub mod constant_coefficients;
+pub mod linear_axisymmetric;
+pub mod linear_drag;
+pub mod mach_table;
 
 use rts_plugin_api::Library;
 
@@ -13,6 +17,9 @@ pub static LIBRARY: Library = Library {
     kinds: &[
         constant_coefficients::CONSTANT_COEFFICIENTS,
         air_data::AIR_DATA,
+        linear_drag::LINEAR_DRAG,
+        linear_axisymmetric::LINEAR_AXISYMMETRIC,
+        coefficient_tables::COEFFICIENT_TABLES,
     ],
 };
 
