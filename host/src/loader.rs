@@ -166,23 +166,27 @@ impl LoadedLibrary {
         }
     }
 
-    /// Create an instance of `kind`.
+    /// Create an instance of `kind`; relative data-file paths resolve against `base_dir`.
     pub fn create(
         &self,
         kind: &str,
         instance: &str,
         body: &str,
         params: &serde_json::Value,
+        base_dir: &Path,
         log: LogSink,
     ) -> Result<Box<dyn Instance>, rts_plugin_api::ModelError> {
         match &self.source {
-            Source::Dynamic(lib) => Ok(Box::new(lib.create(kind, instance, body, params, log)?)),
+            Source::Dynamic(lib) => Ok(Box::new(
+                lib.create(kind, instance, body, params, base_dir, log)?,
+            )),
             Source::Static(lib) => {
                 let ctx = CreateContext {
                     kind,
                     instance,
                     body,
                     params,
+                    base_dir,
                     logger: Logger::new(instance, log),
                 };
                 Ok(Box::new(StaticInstance::create(lib, &ctx)?))
@@ -243,12 +247,14 @@ impl Registry {
         &self.libraries
     }
 
-    /// Create the instance described by `spec`.
+    /// Create the instance described by `spec`; relative data-file paths in its parameters
+    /// resolve against `base_dir` (the flight-model file's folder).
     pub fn create(
         &self,
         spec: &ModelSpec,
         instance: &str,
         body: &str,
+        base_dir: &Path,
         log: LogSink,
     ) -> Result<Box<dyn Instance>, WiringProblem> {
         let providers: Vec<&LoadedLibrary> = self
@@ -293,7 +299,7 @@ impl Registry {
                 })
             }
         };
-        lib.create(&spec.kind, instance, body, &spec.params, log)
+        lib.create(&spec.kind, instance, body, &spec.params, base_dir, log)
             .map_err(|error| WiringProblem::Create {
                 instance: instance.to_string(),
                 kind: spec.kind.clone(),

@@ -218,6 +218,7 @@ pub fn library_description(l: &LoadedLibrary) -> String {
             "example",
             "vehicle",
             &params,
+            std::path::Path::new("."),
             std::sync::Arc::new(|_, _, _| {}),
         ) {
             Ok(inst) => {

@@ -38,10 +38,15 @@ pub fn stderr_log(body: &str) -> LogSink {
 pub fn prepare(flight: LoadedFlightModel, registry: Registry) -> Result<Prepared, WiringError> {
     let mut problems: Vec<WiringProblem> = Vec::new();
     let mut bodies = Vec::new();
+    let base_dir = flight
+        .path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
     for (body_name, spec) in flight.bodies() {
         let mut created = Vec::new();
         for (name, mspec) in &spec.models {
-            match registry.create(mspec, name, &body_name, stderr_log(&body_name)) {
+            match registry.create(mspec, name, &body_name, &base_dir, stderr_log(&body_name)) {
                 Ok(instance) => created.push(Created {
                     name: name.clone(),
                     kind: mspec.kind.clone(),

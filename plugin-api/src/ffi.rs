@@ -120,7 +120,8 @@ pub struct CreateRequest<'a> {
     pub log: extern "C" fn(usize, u32, RStr<'_>, RStr<'_>),
     /// Opaque context passed back to `log`; valid while the created instance lives.
     pub log_context: usize,
-    /// Reserved for future use: a JSON object (`{}` today).
+    /// Further data as a JSON object: `base_dir`, the flight-model file's folder (a host
+    /// that does not send it makes relative paths resolve against the current folder).
     pub extension_json: RStr<'a>,
 }
 
@@ -231,11 +232,20 @@ fn create_plugin_model(
             RStr::from(message),
         );
     });
+    let extension: serde_json::Value = serde_json::from_str(req.extension_json.as_str())
+        .map_err(|e| ModelError::model(format!("extension data is not JSON: {e}")))?;
+    let base_dir = PathBuf::from(
+        extension
+            .get("base_dir")
+            .and_then(serde_json::Value::as_str)
+            .unwrap_or("."),
+    );
     let ctx = CreateContext {
         kind: req.kind.as_str(),
         instance: req.instance.as_str(),
         body: req.body.as_str(),
         params: &params,
+        base_dir: &base_dir,
         logger: Logger::new(req.instance.as_str(), sink),
     };
     let (guarded, decl) = create_guarded(library, &ctx)?;
@@ -432,16 +442,19 @@ impl DynLibrary {
         &self.info
     }
 
-    /// Create an instance of `kind`.
+    /// Create an instance of `kind`; relative data-file paths in its parameters resolve
+    /// against `base_dir`.
     pub fn create(
         &self,
         kind: &str,
         instance: &str,
         body: &str,
         parameters: &serde_json::Value,
+        base_dir: &Path,
         log: LogSink,
     ) -> Result<DynInstance, ModelError> {
         let params = parameters.to_string();
+        let extension = serde_json::json!({ "base_dir": base_dir.to_string_lossy() }).to_string();
         let log_box: Box<LogSink> = Box::new(log);
         let req = CreateRequest {
             request_version: CREATE_REQUEST_VERSION,
@@ -452,7 +465,7 @@ impl DynLibrary {
             parameters_json: RStr::from(params.as_str()),
             log: host_log,
             log_context: &*log_box as *const LogSink as usize,
-            extension_json: RStr::from("{}"),
+            extension_json: RStr::from(extension.as_str()),
         };
         let created = (self.root.create())(&req)
             .into_result()

@@ -1,5 +1,6 @@
 //! The safe interface plugin authors implement.
 
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::de::DeserializeOwned;
@@ -114,11 +115,20 @@ pub struct CreateContext<'a> {
     pub body: &'a str,
     /// The instance's `params` object from the flight model (an empty object if absent).
     pub params: &'a serde_json::Value,
+    /// Folder of the flight-model file: relative data-file paths in the parameters resolve
+    /// against it (see [`CreateContext::resolve_path`]).
+    pub base_dir: &'a Path,
     /// The host's logger for this instance.
     pub logger: Logger,
 }
 
 impl CreateContext<'_> {
+    /// A data-file path from the parameters: absolute as given, relative to the flight-model
+    /// file's folder otherwise.
+    pub fn resolve_path(&self, path: &str) -> PathBuf {
+        self.base_dir.join(path)
+    }
+
     /// Deserialize the parameters into `T` (use `#[serde(deny_unknown_fields)]` on `T`), with
     /// an error naming the offending field, also for a value of the wrong type.
     pub fn params<T: DeserializeOwned>(&self) -> Result<T, ModelError> {

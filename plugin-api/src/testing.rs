@@ -10,7 +10,7 @@ use crate::instance::{Instance, StaticInstance};
 use crate::model::{CreateContext, Library, Logger};
 
 /// Create an instance of `kind` from `library` with `params`, as the host would (in body
-/// `vehicle`, instance `x`, log messages dropped).
+/// `vehicle`, instance `x`, data files relative to the current folder, log messages dropped).
 pub fn create(
     library: &Library,
     kind: &str,
@@ -21,6 +21,7 @@ pub fn create(
         instance: "x",
         body: "vehicle",
         params: &params,
+        base_dir: Path::new("."),
         logger: Logger::new("x", Arc::new(|_, _, _| {})),
     };
     StaticInstance::create(library, &ctx)

@@ -229,10 +229,9 @@ mod tests {
     use nalgebra::{Matrix3, Vector3};
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
-    use std::sync::Arc;
 
     // US customary units from their exact definitions.
     const FT: f64 = 0.3048;
@@ -242,14 +241,7 @@ mod tests {
     const LBF_FT2: f64 = LBF / (FT * FT); // Pa
 
     fn create(params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind: "air_data",
-            instance: "air",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("air", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, "air_data", params.clone())
     }
 
     fn row_major(m: &Matrix3<f64>) -> [f64; 9] {

@@ -272,9 +272,8 @@ mod tests {
     use crate::LIBRARY;
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ErrorKind, Logger};
+    use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
-    use std::sync::Arc;
 
     const FT: f64 = 0.3048;
     // US customary units from their exact definitions.
@@ -288,14 +287,7 @@ mod tests {
     const BRICK_C: f64 = 0.66667 * FT;
 
     fn create_kind(kind: &str, params: serde_json::Value) -> Result<StaticInstance, ModelError> {
-        let ctx = CreateContext {
-            kind,
-            instance: "aero",
-            body: "vehicle",
-            params: &params,
-            logger: Logger::new("aero", Arc::new(|_, _, _| {})),
-        };
-        StaticInstance::create(&LIBRARY, &ctx)
+        rts_plugin_api::testing::create(&LIBRARY, kind, params.clone())
     }
 
     fn create(params: serde_json::Value) -> Result<StaticInstance, ModelError> {

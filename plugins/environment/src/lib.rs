@@ -2,10 +2,12 @@
 //!
 //! The pure math ([`us76`], [`geodesy`], [`gravity`]) and the model kinds built on it:
 //! `wgs84_j2` and `spherical_earth` ([`earth`]), `us76` ([`atmosphere`]) and `wind_profile` and
-//! `still_air` ([`wind`]), exported as the library `environment`.
+//! `still_air` ([`wind`]), and the test-only `flat_earth` ([`flat_earth`]), exported as the
+//! library `environment`.
 
 pub mod atmosphere;
 pub mod earth;
+pub mod flat_earth;
 pub mod geodesy;
 pub mod gravity;
 pub mod us76;
@@ -23,6 +25,7 @@ pub static LIBRARY: Library = Library {
         atmosphere::US76,
         wind::WIND_PROFILE,
         wind::STILL_AIR,
+        flat_earth::FLAT_EARTH,
     ],
 };
 
