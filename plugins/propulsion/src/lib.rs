@@ -5,6 +5,9 @@
 //!   from the vacuum Isp, a table or proportional to the thrust, its own propellant state,
 //!   thrust point, exit and misalignment; contributions `force_body`, `moment_body`,
 //!   `exhaust_tensor`; event `burnout`;
+//! * `gimballed_motor` ([`gimballed_motor`]): the same motor with its thrust axis deflected by
+//!   pitch and yaw commands (input `deflection_command`, rad), deflection limit, optional
+//!   first-order actuator with a smooth rate limit (state or output `deflection`);
 //! * `spin_motors` ([`spin_motors`]): a roll couple vs time (`moment_body`);
 //! * `force_moment_table` ([`force_moment_table`]): force and moment tables vs time in body
 //!   axes (`force_body`, `moment_body`).
@@ -12,11 +15,13 @@
 //! Every kind runs on the time since its instance was first enabled ([`common`]): a flight
 //! model ignites a motor by enabling it in a phase. Several instances may be enabled at once;
 //! the host sums their contributions. Tables ([`table`]) interpolate linearly and are zero after
-//! their last point.
+//! their last point. The two motor kinds share their implementation ([`motor`]).
 
 pub mod common;
 pub mod fixed_motor;
 pub mod force_moment_table;
+pub mod gimballed_motor;
+pub mod motor;
 pub mod rasp;
 pub mod spin_motors;
 pub mod table;
@@ -29,6 +34,7 @@ pub static LIBRARY: Library = Library {
     version: env!("CARGO_PKG_VERSION"),
     kinds: &[
         fixed_motor::FIXED_MOTOR,
+        gimballed_motor::GIMBALLED_MOTOR,
         spin_motors::SPIN_MOTORS,
         force_moment_table::FORCE_MOMENT_TABLE,
     ],
@@ -42,7 +48,7 @@ mod tests {
     #[test]
     fn every_kind_creates_from_its_example_params() {
         rts_plugin_api::testing::check_examples(&LIBRARY).unwrap();
-        assert_eq!(LIBRARY.kinds.len(), 3);
+        assert_eq!(LIBRARY.kinds.len(), 4);
     }
 
     /// Every documented parameter has a unit and a description.
