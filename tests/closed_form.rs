@@ -537,3 +537,31 @@ fn boost_through_us76_matches_an_independent_rk4_integration() {
     // On the pad the ambient pressure is the reference: the curve's own thrust.
     assert!(rel(first[cf], f_ref) < 1e-12, "pad thrust {}", first[cf]);
 }
+
+/// A thrust curve read from a RASP file named relative to the flight-model file: the host
+/// passes the file's folder to the plugin, which resolves `motors/t8.eng` against it. The
+/// curve burns out 1.7 s after ignition with the propellant used up (flow proportional to
+/// thrust; the state's tolerance, 1e-12 kg, bounds what is left).
+#[test]
+fn motor_curve_is_read_from_an_eng_file_beside_the_flight_model() {
+    plugin_library("propulsion");
+    let out_dir = TempDir::new("eng-file");
+    let out = run_rts([
+        "--plugin-dir".as_ref(),
+        plugin_dir().as_os_str(),
+        "run".as_ref(),
+        fixture("eng_file_motor.json").as_os_str(),
+        "-o".as_ref(),
+        out_dir.path().as_os_str(),
+    ]);
+    expect_exit(&out, 0);
+    let summary = read_summary(out_dir.path());
+    let burn = event(&summary, "burn");
+    assert!(
+        (time(burn) - 1.7).abs() < 1e-9,
+        "burnout at {} s",
+        time(burn)
+    );
+    let left = state(burn, "booster.propellant_mass")[0];
+    assert!(left.abs() < 1e-9, "propellant left {left} kg");
+}

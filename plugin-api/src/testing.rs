@@ -16,12 +16,23 @@ pub fn create(
     kind: &str,
     params: serde_json::Value,
 ) -> Result<StaticInstance, ModelError> {
+    create_in(library, kind, params, Path::new("."))
+}
+
+/// As [`create`], with relative data-file paths resolving against `base_dir` (the folder a
+/// flight-model file would be in).
+pub fn create_in(
+    library: &Library,
+    kind: &str,
+    params: serde_json::Value,
+    base_dir: &Path,
+) -> Result<StaticInstance, ModelError> {
     let ctx = CreateContext {
         kind,
         instance: "x",
         body: "vehicle",
         params: &params,
-        base_dir: Path::new("."),
+        base_dir,
         logger: Logger::new("x", Arc::new(|_, _, _| {})),
     };
     StaticInstance::create(library, &ctx)

@@ -595,6 +595,32 @@ mod tests {
     }
 
     #[test]
+    fn eng_file_is_read_relative_to_the_flight_model_folder() {
+        let dir = std::env::temp_dir().join(format!("rts-eng-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("motors")).unwrap();
+        std::fs::write(dir.join("motors/small.eng"), SMALL_MOTOR).unwrap();
+        let params = json!({"eng_file": "motors/small.eng", "thrust_station": 0.07});
+        let mut r =
+            rts_plugin_api::testing::create_in(&LIBRARY, KIND, params.clone(), &dir).unwrap();
+        ignite(&mut r, 0.0);
+        // The same curve as the inline text: 14 N at 0.18 s, exactly.
+        let e = eval(&r, 0.18, 101_325.0, 0.03, 0.011);
+        assert_eq!(e.out[THRUST], 14.0);
+        // Relative to another folder the file is missing, and the error names its path.
+        let err = create(&LIBRARY, KIND, params).err().unwrap();
+        assert!(
+            err.message.contains("parameter `eng_file`: cannot read"),
+            "{err}"
+        );
+        assert!(err.message.contains("small.eng"), "{err}");
+        param_error(
+            json!({"eng": SMALL_MOTOR, "eng_file": "x.eng", "thrust_station": 0.0}),
+            "at most one of the parameters `eng` and `eng_file`",
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn parameter_errors() {
         let base = || json!({"thrust": plateau(), "propellant_mass": 10.0, "thrust_station": 3.0});
         let with = |k: &str, v: Value| {

@@ -52,6 +52,13 @@ macro_rules! motor_params {
                       propellant mass is the default propellant_mass; exactly one of thrust and eng",
             },
             ParamDoc {
+                name: "eng_file",
+                unit: "path",
+                doc: "a RASP .eng file to read the thrust curve from, relative to the flight-model \
+                      file's folder (or absolute); as `eng` otherwise; at most one of eng and \
+                      eng_file",
+            },
+            ParamDoc {
                 name: "reference",
                 unit: "1",
                 doc: "condition of the thrust curve: \"vacuum\" or \"sea_level\" (test stand at \
@@ -250,7 +257,25 @@ impl MotorCore {
     ) -> Result<Self, ModelError> {
         // --- thrust curve at the reference condition
         let thrust_param: Option<serde_json::Value> = p.optional("thrust")?;
-        let eng_text: Option<String> = p.optional("eng")?;
+        let eng_text: Option<String> = match (p.optional("eng")?, p.optional::<String>("eng_file")?)
+        {
+            (Some(_), Some(_)) => {
+                return Err(ModelError::parameter(
+                    "give at most one of the parameters `eng` and `eng_file`",
+                ))
+            }
+            (Some(text), None) => Some(text),
+            (None, Some(file)) => {
+                let path = ctx.resolve_path(&file);
+                Some(std::fs::read_to_string(&path).map_err(|e| {
+                    ModelError::parameter(format!(
+                        "parameter `eng_file`: cannot read {}: {e}",
+                        path.display()
+                    ))
+                })?)
+            }
+            (None, None) => None,
+        };
         let (thrust_ref, header_propellant) = match (thrust_param, eng_text) {
             (Some(_), Some(_)) => {
                 return Err(ModelError::parameter(
