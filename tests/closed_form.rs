@@ -152,14 +152,13 @@ fn tsiolkovsky_delta_v_in_vacuum_without_gravity() {
     // The burnout indicator is linear in t: located on the dense output to the host's time
     // tolerance.
     assert!((t - t_burn).abs() < 1e-9, "burnout at {t} s");
-    // The issue's requirement: delta-v to 1e-6 relative (measured ~6e-12). The event step
-    // straddles the thrust switch-off (zero after the table end) and the state at the event
-    // comes from its dense output: that, not rtol 1e-12, sets the error here.
+    // The issue's requirement: delta-v to 1e-6 relative (measured ~6e-15: the host lands on
+    // the event with steps that end there, so rtol 1e-12 sets the error).
     assert!(dv_err < 1e-6, "delta-v {dv_err:e}");
-    // The distance and the propellant at the event carry the same dense-output error
-    // (measured ~3e-14 and ~2e-11; up to ~3e-10 in the boost test's similar event): 1e-8.
-    assert!(z_err < 1e-8, "distance {z_err:e}");
-    assert!(mp_err < 1e-8, "propellant {mp_err:e}");
+    // The distance and the propellant at the event (measured ~3e-14 and ~4e-15): rtol 1e-12
+    // with a factor-10 margin for the accumulation over the steps, 1e-11.
+    assert!(z_err < 1e-11, "distance {z_err:e}");
+    assert!(mp_err < 1e-11, "propellant {mp_err:e}");
     // The thrust is along body x = flat z: the horizontal components are rounding of the
     // attitude quaternion (|q0^2 - qv.qv| ~ 1e-16) times the speed.
     assert!(v[0].abs().max(v[1].abs()) < 1e-12 * dv, "{v:?}");
@@ -315,11 +314,11 @@ fn spin_up_gives_the_analytic_roll_rate() {
             &w[1..3],
             phi_exact(t)
         );
-        // p is linear (then constant) in t: exact up to rounding at the time-ended phases
-        // (measured ~1e-15); at the burnout event (and after it) it carries the error of the
-        // dense output of the step straddling the torque's end (measured ~4e-11). The
-        // issue's requirement: 1e-9.
-        assert!(e_p < 1e-9, "p {e_p:e}");
+        // p is linear (then constant) in t: exact up to rounding, also at the burnout event,
+        // which the host lands on with steps ending there (measured ~2e-15). The issue's
+        // requirement is 1e-9; 1e-12 keeps a margin over rounding and still catches an event
+        // state taken from a step straddling the torque's end (that gave ~4e-11).
+        assert!(e_p < 1e-12, "p {e_p:e}");
         // Euler's equations about a principal axis: no rate appears about the others.
         assert!(w[1].abs().max(w[2].abs()) < 1e-15, "{w:?}");
         // The angle comes from the integrated quaternion (atol 1e-13, rtol 1e-12, up to 40
@@ -478,19 +477,16 @@ fn boost_through_us76_matches_an_independent_rk4_integration() {
             "us76 boost, end of {phase} at t = {t} s: z {z} m, v {v} m/s, propellant {mp} kg; \
              RK4 {expected:?}; relative differences (z, v, m_p) {errors:?}"
         );
-        // Within the burn (phases ended by time conditions, where a step stops exactly) the
-        // two integrations differ by their errors, dopri5 at rtol 1e-12 (measured ~3e-13):
-        // 1e-10. From the burnout on, 1e-8: the event step necessarily straddles the
-        // switch-off of thrust and flow, and the state at the event comes from its dense
-        // output, which the error control does not bound (measured ~3e-10 of the propellant,
-        // ~1e-9 kg left too much); and the coast starts at exactly the table end, where the
+        // Up to and including the burnout event (where the host lands with steps ending
+        // there) the two integrations differ by their errors, dopri5 at rtol 1e-12 (measured
+        // ~3e-13): 1e-10. In the coast, 1e-8: it starts at exactly the table end, where the
         // motor still gives its last point (zero only after it), so the first stage of the
         // restarted integrator sees the full thrust and flow over a fraction of its first step
-        // (~1e-9 kg; the two nearly cancel by 12 s, measured ~6e-11).
-        let tol = if *phase == "boost" || !burning {
-            1e-8
-        } else {
+        // (measured ~3e-10 of the propellant at 12 s).
+        let tol = if *burning || *phase == "boost" {
             1e-10
+        } else {
+            1e-8
         };
         assert!(worst < tol, "{phase}: host vs RK4 {worst:e}");
     }

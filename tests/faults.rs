@@ -270,7 +270,9 @@ fn crossing_ends_the_phase_at_the_analytic_time() {
         ev[0].1,
         ev[0].1 - exact
     );
-    assert!(ev[0].2 <= 0.25 && ev[0].2 > 0.25 - 1e-9, "x = {}", ev[0].2);
+    // The state at the event comes from steps that end there, so x(t_event) carries the
+    // integration error of a 1e-12 relative tolerance: within 1e-12 of the threshold.
+    assert!((ev[0].2 - 0.25).abs() < 1e-12, "x = {}", ev[0].2);
     assert_eq!(
         body(&summary)["events"][0]["condition"],
         "decay.x crosses 0.25 down"

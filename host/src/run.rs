@@ -537,6 +537,7 @@ fn fly(
     let body_name = ev.body.name.clone();
     let atol = ev.body.atol.clone();
     let mut y_event = vec![0.0; y.len()];
+    let mut y_start = vec![0.0; y.len()];
     let mut clock = DiscreteClock::new(ev, flight.model.start_time);
     ev.states_from_store(y);
     for k in 0..ev.body.phases.len() {
@@ -586,6 +587,7 @@ fn fly(
                 restart = false;
             }
             let t_prev = *t;
+            y_start.copy_from_slice(y);
             let t_stop = t_end.min(clock.next_tick(ev));
             let t_new = stepper
                 .step(&mut System { evaluator: ev }, t_stop)
@@ -606,8 +608,35 @@ fn fly(
                         t_new,
                         g_new,
                     )?;
-                    write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_event, false)?;
-                    stepper.dense(t_event, y);
+                    // Land on the event by integrating again from the start of the step: the
+                    // dense output of a step that spans a discontinuity of the right-hand side
+                    // (a thrust cut-off at burnout) is less accurate than steps ending there.
+                    if t_event > t_prev {
+                        stepper
+                            .start(&mut System { evaluator: ev }, t_prev, &y_start)
+                            .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                        loop {
+                            let reached = stepper
+                                .step(&mut System { evaluator: ev }, t_event)
+                                .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                            let last = reached >= t_event;
+                            write_grid_rows(
+                                progress,
+                                &stepper,
+                                ev,
+                                &mut y_event,
+                                dydt,
+                                reached,
+                                !last,
+                            )?;
+                            if last {
+                                break;
+                            }
+                        }
+                        y.copy_from_slice(stepper.y());
+                    } else {
+                        y.copy_from_slice(&y_start);
+                    }
                     ev.evaluate(t_event, y, dydt)?;
                     *t = t_event;
                     break;
