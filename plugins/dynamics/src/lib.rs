@@ -9,14 +9,26 @@
 //! degree of freedom along a rail, event `exit`) and [`pad_launch`] (`pad_launch`: at rest until
 //! the event `liftoff`) write the same kinematic ports and hand their state over to a 6-DOF kind
 //! through its initial inputs.
+//!
+//! What the kinds share lives once, in private modules: `common` (row-major matrices,
+//! parameter checks, the geodetic position, the host Earth inputs), `initial_conditions` (the
+//! 6-DOF kinds' parameters, geodetic initial conditions and initial inputs), `six_dof_ports`
+//! (their common ports) and `launch_site` (the launch kinds' site, kinematic outputs and
+//! stage-1 inputs); `test_harness` drives any kind in the unit tests.
 
 pub mod attitude;
+mod common;
 pub mod euler231_eom;
+mod initial_conditions;
+mod launch_site;
 pub mod pad_launch;
 pub mod quaternion_eom;
 pub mod rail_launch;
 pub mod six_dof_euler231;
+mod six_dof_ports;
 pub mod six_dof_quaternion;
+#[cfg(test)]
+mod test_harness;
 
 use rts_plugin_api::Library;
 

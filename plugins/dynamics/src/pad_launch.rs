@@ -40,12 +40,12 @@
 use nalgebra::{Matrix3, Vector3};
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
-    CreateContext, Declarer, Direction, Input, Io, IoMut, KindInfo, Model, ModelError, Output,
-    ParamDoc,
+    CreateContext, Declarer, Direction, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
 };
 
 use crate::attitude::dcm_321;
-use crate::rail_launch::{in_range, row_major, EarthInputs, KinematicOutputs, Site};
+use crate::common::{euler321_deg, row_major, two_stages, EarthInputs};
+use crate::launch_site::{KinematicOutputs, LaunchInputs, Site};
 
 /// The `pad_launch` model.
 pub struct PadLaunch {
@@ -60,9 +60,7 @@ pub struct PadLaunch {
     earth: EarthInputs,
     kinematics: KinematicOutputs,
     liftoff: Output,
-    force_body: Input,
-    gravitation_ecef: Input,
-    mass: Input,
+    inputs: LaunchInputs,
 }
 
 impl PadLaunch {
@@ -70,10 +68,7 @@ impl PadLaunch {
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "pad_launch", PARAMS)?;
         let site = Site::from_params(&p)?;
-        let [yaw, pitch, roll]: [f64; 3] = p.required("euler321_deg")?;
-        let yaw = in_range("euler321_deg[0] (yaw)", yaw, -360.0, 360.0, "deg")?;
-        let pitch = in_range("euler321_deg[1] (pitch)", pitch, -90.0, 90.0, "deg")?;
-        let roll = in_range("euler321_deg[2] (roll)", roll, -360.0, 360.0, "deg")?;
+        let [yaw, pitch, roll] = euler321_deg(p.required("euler321_deg")?)?;
         let c_bn = dcm_321(yaw.to_radians(), pitch.to_radians(), roll.to_radians());
 
         let earth = EarthInputs::declare(d);
@@ -89,31 +84,7 @@ impl PadLaunch {
             )
             .stage(1)
             .event(Direction::Up);
-        let force_body = d
-            .port(
-                "force_body",
-                3,
-                "N",
-                "body",
-                "sum of the external forces except gravitation (thrust, aerodynamics), body \
-                 axes, N",
-            )
-            .stage(1)
-            .sum_input();
-        let gravitation_ecef = d
-            .port(
-                "gravitation_ecef",
-                3,
-                "m/s^2",
-                "ecef",
-                "gravitational acceleration (attraction only, no centrifugal term), ECEF, m/s^2",
-            )
-            .stage(1)
-            .input();
-        let mass = d
-            .port("mass", 1, "kg", "none", "vehicle mass, kg")
-            .stage(1)
-            .input();
+        let inputs = LaunchInputs::declare(d);
         Ok(Box::new(PadLaunch {
             site,
             c_bn,
@@ -124,22 +95,15 @@ impl PadLaunch {
             earth,
             kinematics,
             liftoff,
-            force_body,
-            gravitation_ecef,
-            mass,
+            inputs,
         }))
     }
 
     fn liftoff_indicator(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let m = io.scalar(self.mass);
-        if !(m.is_finite() && m > 0.0) {
-            return Err(ModelError::domain(
-                "pad_launch: input `mass` must be positive and finite",
-            ));
-        }
+        let m = self.inputs.mass(io, "pad_launch")?;
         let omega = Vector3::new(0.0, 0.0, io.scalar(self.earth.rotation_rate));
-        let force = self.c_be.transpose() * Vector3::from(io.vector3(self.force_body));
-        let g = Vector3::from(io.vector3(self.gravitation_ecef));
+        let force = self.c_be.transpose() * Vector3::from(io.vector3(self.inputs.force_body));
+        let g = Vector3::from(io.vector3(self.inputs.gravitation_ecef));
         let g_eff = -self.up.dot(&(g - omega.cross(&omega.cross(&self.r0))));
         io.set_scalar(self.liftoff, self.up.dot(&force) - m * g_eff);
         Ok(())
@@ -159,26 +123,22 @@ impl Model for PadLaunch {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        match io.stage() {
-            0 => {
-                let t = io.scalar(self.earth.time);
-                let omega = io.scalar(self.earth.rotation_rate);
+        two_stages(
+            io,
+            "pad_launch",
+            |io| {
                 self.kinematics.write(
                     io,
-                    t,
-                    omega,
+                    &self.earth,
                     &self.r0,
                     &Vector3::zeros(),
                     &self.c_be,
                     &self.c_be_row_major,
                 );
                 Ok(())
-            }
-            1 => self.liftoff_indicator(io),
-            _ => Err(ModelError::model(
-                "pad_launch has two call stages (0 and 1)",
-            )),
-        }
+            },
+            |io| self.liftoff_indicator(io),
+        )
     }
 }
 
@@ -230,7 +190,7 @@ mod tests {
     use super::*;
     use crate::attitude::euler321_from_dcm;
     use crate::euler231_eom::{dcm_ecef_from_eci, dcm_ned_from_ecef};
-    use crate::rail_launch::harness::*;
+    use crate::test_harness::*;
     use rts_environment::geodesy::Ellipsoid;
     use rts_environment::gravity;
     use rts_plugin_api::decl::PortRole;
@@ -270,19 +230,7 @@ mod tests {
             ("gravitation_ecef", Input, 3, "m/s^2", "ecef", 1),
             ("mass", Input, 1, "kg", "none", 1),
         ];
-        assert_eq!(decl.ports.len(), expected.len());
-        for (p, e) in decl.ports.iter().zip(expected) {
-            let got = (
-                p.name.as_str(),
-                p.role,
-                p.size,
-                p.unit.as_str(),
-                p.frame.as_str(),
-                p.stage,
-            );
-            assert_eq!(got, *e);
-            assert!(!p.doc.is_empty());
-        }
+        assert_ports(decl, expected);
         assert_eq!(decl.stages(), 2);
         let example: serde_json::Value = serde_json::from_str(KIND.example_params).unwrap();
         assert!(create("pad_launch", example).is_ok());

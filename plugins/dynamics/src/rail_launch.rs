@@ -73,15 +73,15 @@
 //! producer enabled in the phase.
 
 use nalgebra::{Matrix3, Vector3};
-use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
-    CreateContext, Declarer, Direction, Input, Io, IoMut, KindInfo, Model, ModelError, Output,
-    ParamDoc, State,
+    CreateContext, Declarer, Direction, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
+    State,
 };
 
 use crate::attitude::dcm_321;
-use crate::euler231_eom::{dcm_ecef_from_eci, dcm_ned_from_ecef};
+use crate::common::{in_range, row_major, two_stages, EarthInputs};
+use crate::launch_site::{KinematicOutputs, LaunchInputs, Site};
 
 /// Default absolute tolerance of `rail_distance`, m.
 pub const ATOL_DISTANCE: f64 = 1e-6;
@@ -90,283 +90,6 @@ pub const ATOL_SPEED: f64 = 1e-6;
 /// How far below the lower end of the rail (m) the distance may dip (trial stages) before
 /// `derivatives` reports that the vehicle slid back off the stop (a domain error).
 pub const STOP_DOMAIN_DISTANCE: f64 = 1e-3;
-
-/// Row-major values of a matrix (the ports' layout; nalgebra stores column-major).
-pub(crate) fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
-    [
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 0)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 0)],
-        m[(2, 1)],
-        m[(2, 2)],
-    ]
-}
-
-/// A value given as parameter `name` checked to lie in `[lo, hi]` (finite).
-pub(crate) fn in_range(
-    name: &str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-    unit: &str,
-) -> Result<f64, ModelError> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
-        Ok(value)
-    } else {
-        Err(ModelError::parameter(format!(
-            "parameter `{name}` must be in [{lo}, {hi}] {unit}, got {value}"
-        )))
-    }
-}
-
-/// A launch site: geodetic latitude, longitude and height (rad, rad, m) of a point fixed to
-/// the Earth, from the parameters `geodetic_latitude_deg`, `longitude_deg`, `geodetic_altitude`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Site {
-    pub latitude: f64,
-    pub longitude: f64,
-    pub height: f64,
-}
-
-impl Site {
-    /// The site of the parameters (all three required).
-    pub(crate) fn from_params(p: &Params<'_>) -> Result<Self, ModelError> {
-        let lat = in_range(
-            "geodetic_latitude_deg",
-            p.required("geodetic_latitude_deg")?,
-            -90.0,
-            90.0,
-            "deg",
-        )?;
-        let lon = in_range(
-            "longitude_deg",
-            p.required("longitude_deg")?,
-            -360.0,
-            360.0,
-            "deg",
-        )?;
-        let height: f64 = p.required("geodetic_altitude")?;
-        if !height.is_finite() {
-            return Err(ModelError::parameter(format!(
-                "parameter `geodetic_altitude` must be finite, got {height}"
-            )));
-        }
-        Ok(Site {
-            latitude: lat.to_radians(),
-            longitude: lon.to_radians(),
-            height,
-        })
-    }
-
-    /// ECEF position (m) and `C_NE` (ECEF -> geodetic NED) of the site on the ellipsoid (a, f).
-    pub(crate) fn on(
-        &self,
-        ellipsoid: &Ellipsoid,
-    ) -> Result<(Vector3<f64>, Matrix3<f64>), ModelError> {
-        // Below -N (1 - e^2) the inward normal has crossed the equatorial plane: not a geodetic
-        // position of this latitude.
-        let deepest = -ellipsoid.prime_vertical_radius(self.latitude) * (1.0 - ellipsoid.e2());
-        if self.height <= deepest {
-            return Err(ModelError::parameter(format!(
-                "parameter `geodetic_altitude` must be above -N (1 - e^2) = {deepest} m at this \
-                 latitude, got {} m",
-                self.height
-            )));
-        }
-        let r = ellipsoid.geodetic_to_ecef(self.latitude, self.longitude, self.height);
-        Ok((r, dcm_ned_from_ecef(self.longitude, self.latitude)))
-    }
-}
-
-/// The host inputs of a launch kind: `time`, `earth_rotation_rate` (stage 0) and the ellipsoid
-/// `earth_semi_major_axis`, `earth_flattening` (read in `initialise`).
-pub(crate) struct EarthInputs {
-    pub time: Input,
-    pub rotation_rate: Input,
-    pub semi_major_axis: Input,
-    pub flattening: Input,
-}
-
-impl EarthInputs {
-    pub(crate) fn declare(d: &mut Declarer) -> Self {
-        EarthInputs {
-            time: d.input("time", "s", "simulation time (sim.time), s"),
-            rotation_rate: d.input(
-                "earth_rotation_rate",
-                "rad/s",
-                "Earth rotation rate Omega about ECEF z (sim.earth_rotation_rate), rad/s",
-            ),
-            semi_major_axis: d.input(
-                "earth_semi_major_axis",
-                "m",
-                "Earth equatorial radius a, m; read in initialise (geodetic -> ECEF)",
-            ),
-            flattening: d.input(
-                "earth_flattening",
-                "1",
-                "Earth flattening f (dimensionless); read in initialise (geodetic -> ECEF)",
-            ),
-        }
-    }
-
-    /// The ellipsoid and the rotation rate, checked (in `initialise`; errors name the input).
-    pub(crate) fn read(&self, io: &IoMut<'_>, kind: &str) -> Result<(Ellipsoid, f64), ModelError> {
-        let check = |h: Input, name: &str, ok: fn(f64) -> bool, what: &str| {
-            let v = io.scalar(h);
-            if v.is_finite() && ok(v) {
-                Ok(v)
-            } else {
-                Err(ModelError::parameter(format!(
-                    "{kind}: Earth constant `{name}` (input from sim.{name}) must be {what}, \
-                     got {v}"
-                )))
-            }
-        };
-        let a = check(
-            self.semi_major_axis,
-            "earth_semi_major_axis",
-            |v| v > 0.0,
-            "positive (m)",
-        )?;
-        let f = check(
-            self.flattening,
-            "earth_flattening",
-            |v| (0.0..1.0).contains(&v),
-            "in [0, 1)",
-        )?;
-        let omega = check(
-            self.rotation_rate,
-            "earth_rotation_rate",
-            |_| true,
-            "finite (rad/s)",
-        )?;
-        Ok((Ellipsoid { a, f }, omega))
-    }
-}
-
-/// The stage-0 kinematic outputs of a body fixed in attitude to the Earth: the ports the 6-DOF
-/// kinds write, plus `velocity_rel_body` and `rate_inertial_body` (states of the 6-DOF kinds),
-/// so that every reader finds the same port names whichever dynamics kind a phase enables.
-pub(crate) struct KinematicOutputs {
-    position_ecef: Output,
-    velocity_rel_ecef: Output,
-    dcm_body_from_ecef: Output,
-    position_eci: Output,
-    velocity_eci: Output,
-    rate_rel_earth_body: Output,
-    velocity_rel_body: Output,
-    rate_inertial_body: Output,
-}
-
-impl KinematicOutputs {
-    pub(crate) fn declare(d: &mut Declarer) -> Self {
-        KinematicOutputs {
-            position_ecef: d
-                .port("position_ecef", 3, "m", "ecef", "CM position, ECEF, m")
-                .output(),
-            velocity_rel_ecef: d
-                .port(
-                    "velocity_rel_ecef",
-                    3,
-                    "m/s",
-                    "ecef",
-                    "velocity relative to the Earth, ECEF components, m/s",
-                )
-                .output(),
-            dcm_body_from_ecef: d
-                .port(
-                    "dcm_body_from_ecef",
-                    9,
-                    "1",
-                    "body<-ecef",
-                    "direction-cosine matrix C_BE (v_body = C_BE v_ecef), row-major, \
-                     dimensionless (constant: the body is fixed in attitude to the Earth)",
-                )
-                .output(),
-            position_eci: d
-                .port(
-                    "position_eci",
-                    3,
-                    "m",
-                    "eci",
-                    "CM position, ECI (= ECEF at t = 0), m",
-                )
-                .output(),
-            velocity_eci: d
-                .port(
-                    "velocity_eci",
-                    3,
-                    "m/s",
-                    "eci",
-                    "inertial velocity (d/dt of the ECI position), ECI components, m/s",
-                )
-                .output(),
-            rate_rel_earth_body: d
-                .port(
-                    "rate_rel_earth_body",
-                    3,
-                    "rad/s",
-                    "body",
-                    "angular velocity of the body relative to the Earth, body axes, rad/s \
-                     (zero)",
-                )
-                .output(),
-            velocity_rel_body: d
-                .port(
-                    "velocity_rel_body",
-                    3,
-                    "m/s",
-                    "body",
-                    "velocity relative to the Earth, body axes, m/s",
-                )
-                .output(),
-            rate_inertial_body: d
-                .port(
-                    "rate_inertial_body",
-                    3,
-                    "rad/s",
-                    "body",
-                    "angular velocity of the body relative to ECI, body axes, rad/s (the Earth \
-                     rate C_BE [0, 0, Omega])",
-                )
-                .output(),
-        }
-    }
-
-    /// Write the outputs at time `t` (s) for the ECEF position `r` (m) and Earth-relative
-    /// velocity `v` (m/s), the constant `c_be` (also given row-major) and Omega (rad/s).
-    /// Allocates nothing.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn write(
-        &self,
-        io: &mut Io<'_>,
-        t: f64,
-        omega_earth: f64,
-        r: &Vector3<f64>,
-        v: &Vector3<f64>,
-        c_be: &Matrix3<f64>,
-        c_be_row_major: &[f64; 9],
-    ) {
-        let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
-        let c_ie = dcm_ecef_from_eci(t, omega_earth).transpose();
-        let r_eci = c_ie * r;
-        let v_eci = c_ie * (v + earth_rate.cross(r));
-        let v_body = c_be * v;
-        let w_inertial = c_be * earth_rate;
-        io.set(self.position_ecef, r.as_slice());
-        io.set(self.velocity_rel_ecef, v.as_slice());
-        io.set(self.dcm_body_from_ecef, c_be_row_major);
-        io.set(self.position_eci, r_eci.as_slice());
-        io.set(self.velocity_eci, v_eci.as_slice());
-        io.set(self.rate_rel_earth_body, &[0.0; 3]);
-        io.set(self.velocity_rel_body, v_body.as_slice());
-        io.set(self.rate_inertial_body, w_inertial.as_slice());
-    }
-}
 
 /// Along-rail acceleration (m/s^2) of the stop-and-friction rules of the module docs, from the
 /// states (distance m, speed m/s), the along-rail specific force `along` = a_s (m/s^2) and the
@@ -407,9 +130,7 @@ pub struct RailLaunch {
     speed: State,
     kinematics: KinematicOutputs,
     exit: Output,
-    force_body: Input,
-    gravitation_ecef: Input,
-    mass: Input,
+    inputs: LaunchInputs,
 }
 
 impl RailLaunch {
@@ -487,31 +208,7 @@ impl RailLaunch {
                  rail",
             )
             .event(Direction::Up);
-        let force_body = d
-            .port(
-                "force_body",
-                3,
-                "N",
-                "body",
-                "sum of the external forces except gravitation (thrust, aerodynamics), body \
-                 axes, N",
-            )
-            .stage(1)
-            .sum_input();
-        let gravitation_ecef = d
-            .port(
-                "gravitation_ecef",
-                3,
-                "m/s^2",
-                "ecef",
-                "gravitational acceleration (attraction only, no centrifugal term), ECEF, m/s^2",
-            )
-            .stage(1)
-            .input();
-        let mass = d
-            .port("mass", 1, "kg", "none", "vehicle mass, kg")
-            .stage(1)
-            .input();
+        let inputs = LaunchInputs::declare(d);
         Ok(Box::new(RailLaunch {
             site,
             c_bn,
@@ -526,21 +223,23 @@ impl RailLaunch {
             speed,
             kinematics,
             exit,
-            force_body,
-            gravitation_ecef,
-            mass,
+            inputs,
         }))
     }
 
     fn kinematics(&self, io: &mut Io<'_>) {
         let d = io.state_scalar(self.distance);
         let v = io.state_scalar(self.speed);
-        let t = io.scalar(self.earth.time);
-        let omega = io.scalar(self.earth.rotation_rate);
         let r = self.r0 + d * self.s;
         let v_rel = v * self.s;
-        self.kinematics
-            .write(io, t, omega, &r, &v_rel, &self.c_be, &self.c_be_row_major);
+        self.kinematics.write(
+            io,
+            &self.earth,
+            &r,
+            &v_rel,
+            &self.c_be,
+            &self.c_be_row_major,
+        );
         io.set_scalar(self.exit, d - self.exit_distance);
     }
 
@@ -553,16 +252,11 @@ impl RailLaunch {
                  than 1 mm below the start); the impact on the stop is not modelled",
             ));
         }
-        let m = io.scalar(self.mass);
-        if !(m.is_finite() && m > 0.0) {
-            return Err(ModelError::domain(
-                "rail_launch: input `mass` must be positive and finite",
-            ));
-        }
+        let m = self.inputs.mass(io, "rail_launch")?;
         let omega = Vector3::new(0.0, 0.0, io.scalar(self.earth.rotation_rate));
         let r = self.r0 + d * self.s;
-        let force = self.c_be.transpose() * Vector3::from(io.vector3(self.force_body));
-        let specific = force / m + Vector3::from(io.vector3(self.gravitation_ecef))
+        let force = self.c_be.transpose() * Vector3::from(io.vector3(self.inputs.force_body));
+        let specific = force / m + Vector3::from(io.vector3(self.inputs.gravitation_ecef))
             - omega.cross(&omega.cross(&r));
         let along = self.s.dot(&specific);
         let normal = specific - along * self.s - 2.0 * omega.cross(&(v * self.s));
@@ -593,16 +287,15 @@ impl Model for RailLaunch {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        match io.stage() {
-            0 => {
+        two_stages(
+            io,
+            "rail_launch",
+            |io| {
                 self.kinematics(io);
                 Ok(())
-            }
-            1 => self.state_derivatives(io),
-            _ => Err(ModelError::model(
-                "rail_launch has two call stages (0 and 1)",
-            )),
-        }
+            },
+            |io| self.state_derivatives(io),
+        )
     }
 }
 
@@ -675,159 +368,12 @@ pub const KIND: KindInfo = KindInfo {
     create: RailLaunch::create,
 };
 
-/// A statically linked instance with named buffers, driven like the host drives it (shared
-/// with the tests of the other launch kinds).
-#[cfg(test)]
-pub(crate) mod harness {
-    use nalgebra::{Matrix3, Vector3};
-    use rts_plugin_api::decl::{PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
-    use rts_plugin_api::instance::{Instance, StaticInstance};
-    use rts_plugin_api::{Buffers, ModelError};
-    use std::collections::HashMap;
-
-    pub const WGS84_A: f64 = 6_378_137.0;
-    pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
-    pub const OMEGA: f64 = 7.292_115e-5;
-    pub const GM: f64 = 3.986_004_418e14;
-
-    pub struct Harness {
-        pub inst: StaticInstance,
-        pub inputs: Vec<f64>,
-        pub states: Vec<f64>,
-        pub outputs: Vec<f64>,
-        pub derivatives: Vec<f64>,
-        layout: HashMap<(u8, String), (usize, usize)>,
-    }
-
-    const INPUT: u8 = 0;
-    const STATE: u8 = 1;
-    const OUTPUT: u8 = 2;
-
-    /// An instance of `kind` with WGS-84 constants set and zero other inputs.
-    pub fn create(kind: &str, params: serde_json::Value) -> Result<Harness, ModelError> {
-        let inst = rts_plugin_api::testing::create(&crate::LIBRARY, kind, params.clone())?;
-        let decl = inst.declaration().clone();
-        let mut layout = HashMap::new();
-        for (roles, key) in [
-            (&INPUT_ROLES[..], INPUT),
-            (&STATE_ROLES[..], STATE),
-            (&OUTPUT_ROLES[..], OUTPUT),
-        ] {
-            let mut at = 0;
-            for p in decl.ports.iter().filter(|p| roles.contains(&p.role)) {
-                layout.insert((key, p.name.clone()), (at, p.size as usize));
-                at += p.size as usize;
-            }
-        }
-        let mut h = Harness {
-            inputs: vec![0.0; decl.len_of(&INPUT_ROLES)],
-            states: decl
-                .ports
-                .iter()
-                .filter(|p| p.role == PortRole::State)
-                .flat_map(|p| p.initial.clone())
-                .collect(),
-            outputs: vec![0.0; decl.len_of(&OUTPUT_ROLES)],
-            derivatives: vec![f64::NAN; decl.len_of(&STATE_ROLES)],
-            inst,
-            layout,
-        };
-        h.set_input("earth_semi_major_axis", &[WGS84_A]);
-        h.set_input("earth_flattening", &[WGS84_F]);
-        h.set_input("earth_rotation_rate", &[OMEGA]);
-        Ok(h)
-    }
-
-    impl Harness {
-        fn range(&self, key: u8, name: &str) -> std::ops::Range<usize> {
-            let (at, size) = self.layout[&(key, name.to_string())];
-            at..at + size
-        }
-        pub fn has_input(&self, name: &str) -> bool {
-            self.layout.contains_key(&(INPUT, name.to_string()))
-        }
-        pub fn set_input(&mut self, name: &str, v: &[f64]) {
-            let r = self.range(INPUT, name);
-            self.inputs[r].copy_from_slice(v);
-        }
-        pub fn set_state(&mut self, name: &str, v: &[f64]) {
-            let r = self.range(STATE, name);
-            self.states[r].copy_from_slice(v);
-        }
-        pub fn output(&self, name: &str) -> &[f64] {
-            &self.outputs[self.range(OUTPUT, name)]
-        }
-        pub fn derivative(&self, name: &str) -> &[f64] {
-            &self.derivatives[self.range(STATE, name)]
-        }
-        pub fn vec3(&self, name: &str) -> Vector3<f64> {
-            Vector3::from_column_slice(self.output(name))
-        }
-        pub fn mat3(&self, name: &str) -> Matrix3<f64> {
-            Matrix3::from_row_slice(self.output(name))
-        }
-        pub fn initialise(&mut self) -> Result<(), ModelError> {
-            self.inst.initialise(Buffers {
-                time: 0.0,
-                stage: 0,
-                inputs: &self.inputs,
-                states: &mut self.states,
-                outputs: &mut self.outputs,
-                derivatives: &mut [],
-            })
-        }
-        pub fn call(&mut self, time: f64, stage: u32) -> Result<(), ModelError> {
-            if self.has_input("time") {
-                self.set_input("time", &[time]);
-            }
-            self.inst.derivatives(Buffers {
-                time,
-                stage,
-                inputs: &self.inputs,
-                states: &mut self.states,
-                outputs: &mut self.outputs,
-                derivatives: &mut self.derivatives,
-            })
-        }
-        /// Stages 0 and 1 at `time`.
-        pub fn eval(&mut self, time: f64) -> Result<(), ModelError> {
-            self.call(time, 0)?;
-            self.call(time, 1)
-        }
-    }
-
-    pub fn with(
-        mut params: serde_json::Value,
-        key: &str,
-        value: serde_json::Value,
-    ) -> serde_json::Value {
-        params[key] = value;
-        params
-    }
-
-    pub fn without(mut params: serde_json::Value, key: &str) -> serde_json::Value {
-        if let Some(o) = params.as_object_mut() {
-            o.remove(key);
-        }
-        params
-    }
-
-    pub fn param_error(kind: &str, params: serde_json::Value) -> ModelError {
-        match create(kind, params) {
-            Ok(_) => panic!("expected a parameter error"),
-            Err(e) => {
-                assert_eq!(e.kind, rts_plugin_api::ErrorKind::Parameter, "{e}");
-                e
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::harness::*;
     use super::*;
     use crate::attitude::euler321_from_dcm;
+    use crate::euler231_eom::{dcm_ecef_from_eci, dcm_ned_from_ecef};
+    use crate::test_harness::*;
     use rts_environment::geodesy::Ellipsoid;
     use rts_plugin_api::decl::PortRole;
     use rts_plugin_api::instance::Instance;
@@ -870,19 +416,7 @@ mod tests {
             ("gravitation_ecef", Input, 3, "m/s^2", "ecef", 1),
             ("mass", Input, 1, "kg", "none", 1),
         ];
-        assert_eq!(decl.ports.len(), expected.len());
-        for (p, e) in decl.ports.iter().zip(expected) {
-            let got = (
-                p.name.as_str(),
-                p.role,
-                p.size,
-                p.unit.as_str(),
-                p.frame.as_str(),
-                p.stage,
-            );
-            assert_eq!(got, *e);
-            assert!(!p.doc.is_empty());
-        }
+        assert_ports(decl, expected);
         let exit = decl.ports.iter().find(|p| p.name == "exit").unwrap();
         assert_eq!(exit.direction, Some(rts_plugin_api::Direction::Up));
         // the ports shared with six_dof_euler231 have its units and frames (so that readers

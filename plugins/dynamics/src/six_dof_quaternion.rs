@@ -54,17 +54,19 @@
 //! [`ATOL_POSITION`], velocity [`ATOL_VELOCITY`], quaternion [`ATOL_QUATERNION`], rates
 //! [`ATOL_RATE`].
 
-use nalgebra::{Matrix3, Vector3, Vector4};
+use nalgebra::{Vector3, Vector4};
 use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::{
-    CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
+    CreateContext, Declarer, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
 };
-use serde::Deserialize;
 
-use crate::euler231_eom::{
-    Euler231Inputs, InitialBodyRates, InitialConditions, VariableMassMoments,
-};
+use crate::common::{two_stages, EarthInputs};
+use crate::euler231_eom::VariableMassMoments;
+use crate::initial_conditions::{self, HandedOver, Initial, InitialInputs, Params, Poles, Start};
 use crate::quaternion_eom::{self, QuaternionState};
+use crate::six_dof_ports::{
+    declare_rate_inertial_body, declare_rate_rel_earth_body, EcefOutputs, FlightInputs,
+};
 
 /// Default absolute tolerance of `position_eci`, m.
 pub const ATOL_POSITION: f64 = 1e-4;
@@ -79,319 +81,34 @@ pub const ATOL_RATE: f64 = 1e-9;
 /// ~1e-12 in a normal run, so a norm outside means a corrupted state or a diverging trial step
 /// (a domain error, which makes the host retry with a smaller step).
 pub const QUATERNION_NORM_RANGE: (f64, f64) = (0.5, 2.0);
-/// cos(geodetic latitude) below which rates relative to NED are refused (a pole).
-pub const POLE_COS_LATITUDE: f64 = 1e-9;
-/// Largest |C C^T - I| element accepted for `initial_dcm_body_from_ecef`.
-pub const DCM_ORTHONORMAL_TOL: f64 = 1e-9;
-
-/// The flight-model parameters, as written in JSON (those of `six_dof_euler231`).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {
-    #[serde(default)]
-    initial_state: InitialStateSource,
-    #[serde(default)]
-    geodetic_latitude_deg: Option<f64>,
-    #[serde(default)]
-    longitude_deg: Option<f64>,
-    #[serde(default)]
-    geodetic_altitude: Option<f64>,
-    #[serde(default)]
-    velocity_rel_ned: Option<[f64; 3]>,
-    #[serde(default)]
-    euler321_deg: Option<[f64; 3]>,
-    #[serde(default)]
-    rate_inertial_body_deg_s: Option<[f64; 3]>,
-    #[serde(default)]
-    rate_rel_earth_body_deg_s: Option<[f64; 3]>,
-    #[serde(default)]
-    rate_rel_ned_body_deg_s: Option<[f64; 3]>,
-    #[serde(default)]
-    variable_mass_moments: VariableMassMoments,
-}
-
-/// Where the initial state comes from (as in `six_dof_euler231`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-enum InitialStateSource {
-    /// The geodetic parameters.
-    #[default]
-    Params,
-    /// The initial inputs (a hand-over from another model).
-    Inputs,
-}
-
-impl Params {
-    /// The names of the geodetic initial-condition parameters that are given.
-    fn given_initial_conditions(&self) -> Vec<&'static str> {
-        [
-            (
-                "geodetic_latitude_deg",
-                self.geodetic_latitude_deg.is_some(),
-            ),
-            ("longitude_deg", self.longitude_deg.is_some()),
-            ("geodetic_altitude", self.geodetic_altitude.is_some()),
-            ("velocity_rel_ned", self.velocity_rel_ned.is_some()),
-            ("euler321_deg", self.euler321_deg.is_some()),
-            (
-                "rate_inertial_body_deg_s",
-                self.rate_inertial_body_deg_s.is_some(),
-            ),
-            (
-                "rate_rel_earth_body_deg_s",
-                self.rate_rel_earth_body_deg_s.is_some(),
-            ),
-            (
-                "rate_rel_ned_body_deg_s",
-                self.rate_rel_ned_body_deg_s.is_some(),
-            ),
-        ]
-        .into_iter()
-        .filter_map(|(name, given)| given.then_some(name))
-        .collect()
-    }
-}
-
-fn required<T: Copy>(name: &str, value: Option<T>) -> Result<T, ModelError> {
-    value.ok_or_else(|| {
-        ModelError::parameter(format!(
-            "missing required parameter `{name}` (required with initial_state = \"params\", \
-             the default)"
-        ))
-    })
-}
-
-fn check_finite(name: &str, values: &[f64]) -> Result<(), ModelError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(format!(
-            "parameter `{name}` must be finite, got {values:?}"
-        )))
-    }
-}
-
-fn check_range(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ModelError> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(format!(
-            "parameter `{name}` must be in [{lo}, {hi}] {unit}, got {value}"
-        )))
-    }
-}
-
-/// How the initial body rates were given (rad/s, body axes).
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum RatesGiven {
-    Inertial(Vector3<f64>),
-    RelativeToEarth(Vector3<f64>),
-    RelativeToNed(Vector3<f64>),
-}
-
-/// Validated initial conditions (SI, radians).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Initial {
-    latitude: f64,
-    longitude: f64,
-    height: f64,
-    velocity_ned: Vector3<f64>,
-    yaw: f64,
-    pitch: f64,
-    roll: f64,
-    rates: RatesGiven,
-}
-
-impl Initial {
-    fn from_params(p: &Params) -> Result<Self, ModelError> {
-        let geodetic_latitude_deg = required("geodetic_latitude_deg", p.geodetic_latitude_deg)?;
-        let longitude_deg = required("longitude_deg", p.longitude_deg)?;
-        let geodetic_altitude = required("geodetic_altitude", p.geodetic_altitude)?;
-        let velocity_rel_ned = required("velocity_rel_ned", p.velocity_rel_ned)?;
-        let euler321_deg = required("euler321_deg", p.euler321_deg)?;
-        check_range(
-            "geodetic_latitude_deg",
-            geodetic_latitude_deg,
-            -90.0,
-            90.0,
-            "deg",
-        )?;
-        check_range("longitude_deg", longitude_deg, -360.0, 360.0, "deg")?;
-        check_finite("geodetic_altitude", &[geodetic_altitude])?;
-        check_finite("velocity_rel_ned", &velocity_rel_ned)?;
-        let [yaw, pitch, roll] = euler321_deg;
-        check_range("euler321_deg[0] (yaw)", yaw, -360.0, 360.0, "deg")?;
-        check_range("euler321_deg[1] (pitch)", pitch, -90.0, 90.0, "deg")?;
-        check_range("euler321_deg[2] (roll)", roll, -360.0, 360.0, "deg")?;
-        let mut given: Vec<(&str, RatesGiven)> = Vec::new();
-        let mut take =
-            |name: &'static str, value: Option<[f64; 3]>, kind: fn(Vector3<f64>) -> RatesGiven| {
-                if let Some(v) = value {
-                    check_finite(name, &v)?;
-                    given.push((name, kind(Vector3::from(v).map(f64::to_radians))));
-                }
-                Ok::<(), ModelError>(())
-            };
-        take(
-            "rate_inertial_body_deg_s",
-            p.rate_inertial_body_deg_s,
-            RatesGiven::Inertial,
-        )?;
-        take(
-            "rate_rel_earth_body_deg_s",
-            p.rate_rel_earth_body_deg_s,
-            RatesGiven::RelativeToEarth,
-        )?;
-        take(
-            "rate_rel_ned_body_deg_s",
-            p.rate_rel_ned_body_deg_s,
-            RatesGiven::RelativeToNed,
-        )?;
-        let rates = match given.as_slice() {
-            [(_, rates)] => *rates,
-            _ => {
-                let names: Vec<&str> = given.iter().map(|(n, _)| *n).collect();
-                return Err(ModelError::parameter(format!(
-                    "give exactly one of `rate_inertial_body_deg_s`, `rate_rel_earth_body_deg_s` \
-                     (the NESC \"local rates\") or `rate_rel_ned_body_deg_s` (deg/s, body \
-                     axes); got {}",
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(" and ")
-                    }
-                )));
-            }
-        };
-        let latitude = geodetic_latitude_deg.to_radians();
-        if matches!(rates, RatesGiven::RelativeToNed(_)) && latitude.cos() < POLE_COS_LATITUDE {
-            return Err(ModelError::parameter(
-                "parameter `rate_rel_ned_body_deg_s`: at a pole (geodetic_latitude_deg = +-90) \
-                 the NED transport rate is singular; give `rate_inertial_body_deg_s` or \
-                 `rate_rel_earth_body_deg_s`",
-            ));
-        }
-        Ok(Initial {
-            latitude,
-            longitude: longitude_deg.to_radians(),
-            height: geodetic_altitude,
-            velocity_ned: Vector3::from(velocity_rel_ned),
-            yaw: yaw.to_radians(),
-            pitch: pitch.to_radians(),
-            roll: roll.to_radians(),
-            rates,
-        })
-    }
-}
-
-/// The initial inputs of `initial_state: "inputs"`.
-#[derive(Clone, Copy, Debug)]
-struct InitialInputs {
-    position_ecef: Input,
-    velocity_rel_ecef: Input,
-    dcm_body_from_ecef: Input,
-    rate_inertial_body: Input,
-}
-
-/// Where `initialise` takes the initial state from.
-#[derive(Clone, Copy, Debug)]
-enum Start {
-    /// The geodetic parameters.
-    Params(Initial),
-    /// The initial inputs.
-    Inputs(InitialInputs),
-}
+pub use crate::initial_conditions::{DCM_ORTHONORMAL_TOL, POLE_COS_LATITUDE};
 
 /// The `six_dof_quaternion` model.
 pub struct SixDofQuaternion {
     initial: Start,
     variable_mass: VariableMassMoments,
     // stage-0 inputs
-    time: Input,
-    earth_rotation_rate: Input,
-    earth_semi_major_axis: Input,
-    earth_flattening: Input,
+    earth: EarthInputs,
     // states
     position_eci: State,
     velocity_eci: State,
     quaternion_body_from_eci: State,
     rate_inertial_body: State,
     // stage-0 outputs
-    position_ecef: Output,
-    velocity_rel_ecef: Output,
-    dcm_body_from_ecef: Output,
+    ecef: EcefOutputs,
     velocity_rel_body: Output,
     rate_rel_earth_body: Output,
     // stage-1 inputs
-    gravitation_ecef: Input,
-    force_body: Input,
-    moment_body: Input,
-    exhaust_tensor: Input,
-    mass: Input,
-    inertia: Input,
-    inertia_rate: Input,
-}
-
-/// Row-major values of a matrix (the ports' layout; nalgebra stores column-major).
-fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
-    [
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 0)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 0)],
-        m[(2, 1)],
-        m[(2, 2)],
-    ]
-}
-
-fn from_row_major(v: &[f64; 9]) -> Matrix3<f64> {
-    Matrix3::from_row_slice(v)
+    inputs: FlightInputs,
 }
 
 impl SixDofQuaternion {
     /// Constructor of the kind: parse and check the parameters, declare the ports.
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p: Params = ctx.params()?;
-        let initial = match p.initial_state {
-            InitialStateSource::Params => Some(Initial::from_params(&p)?),
-            InitialStateSource::Inputs => {
-                let given = p.given_initial_conditions();
-                if !given.is_empty() {
-                    return Err(ModelError::parameter(format!(
-                        "with initial_state = \"inputs\" the initial state comes from the \
-                         initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
-                         initial_dcm_body_from_ecef and initial_rate_inertial_body: remove the \
-                         parameter(s) {}",
-                        given
-                            .iter()
-                            .map(|n| format!("`{n}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )));
-                }
-                None
-            }
-        };
+        let initial = p.initial(Poles::Accepted)?;
 
-        let time = d.input("time", "s", "simulation time (sim.time), s");
-        let earth_rotation_rate = d.input(
-            "earth_rotation_rate",
-            "rad/s",
-            "Earth rotation rate Omega about ECEF z (sim.earth_rotation_rate), rad/s",
-        );
-        let earth_semi_major_axis = d.input(
-            "earth_semi_major_axis",
-            "m",
-            "Earth equatorial radius a, m; read in initialise (geodetic -> ECEF)",
-        );
-        let earth_flattening = d.input(
-            "earth_flattening",
-            "1",
-            "Earth flattening f (dimensionless); read in initialise (geodetic -> ECEF)",
-        );
+        let earth = EarthInputs::declare(d);
 
         let zeros3 = [0.0; 3];
         let position_eci = d
@@ -423,37 +140,9 @@ impl SixDofQuaternion {
                  renormalised: dq/dt holds |q| at 1 with k (1 - |q|^2) q, k = 0.1 1/s",
             )
             .state(&[1.0, 0.0, 0.0, 0.0], ATOL_QUATERNION);
-        let rate_inertial_body = d
-            .port(
-                "rate_inertial_body",
-                3,
-                "rad/s",
-                "body",
-                "angular velocity of the body relative to ECI (p, q, r), body axes, rad/s",
-            )
-            .state(&zeros3, ATOL_RATE);
+        let rate_inertial_body = declare_rate_inertial_body(d, ATOL_RATE);
 
-        let position_ecef = d
-            .port("position_ecef", 3, "m", "ecef", "CM position, ECEF, m")
-            .output();
-        let velocity_rel_ecef = d
-            .port(
-                "velocity_rel_ecef",
-                3,
-                "m/s",
-                "ecef",
-                "velocity relative to the Earth, ECEF components, m/s",
-            )
-            .output();
-        let dcm_body_from_ecef = d
-            .port(
-                "dcm_body_from_ecef",
-                9,
-                "1",
-                "body<-ecef",
-                "direction-cosine matrix C_BE (v_body = C_BE v_ecef), row-major, dimensionless",
-            )
-            .output();
+        let ecef = EcefOutputs::declare(d);
         let velocity_rel_body = d
             .port(
                 "velocity_rel_body",
@@ -463,150 +152,24 @@ impl SixDofQuaternion {
                 "velocity relative to the Earth (d/dt of the ECEF position), body axes, m/s",
             )
             .output();
-        let rate_rel_earth_body = d
-            .port(
-                "rate_rel_earth_body",
-                3,
-                "rad/s",
-                "body",
-                "angular velocity of the body relative to the Earth (ECEF), body axes, rad/s",
-            )
-            .output();
+        let rate_rel_earth_body = declare_rate_rel_earth_body(d);
 
-        let gravitation_ecef = d
-            .port(
-                "gravitation_ecef",
-                3,
-                "m/s^2",
-                "ecef",
-                "gravitational acceleration (attraction only, no centrifugal term), ECEF, m/s^2",
-            )
-            .stage(1)
-            .input();
-        let force_body = d
-            .port(
-                "force_body",
-                3,
-                "N",
-                "body",
-                "sum of the external forces except gravitation, body axes, N",
-            )
-            .stage(1)
-            .sum_input();
-        let moment_body = d
-            .port(
-                "moment_body",
-                3,
-                "N*m",
-                "body",
-                "sum of the external moments about the CM (no variable-mass terms), body axes, N*m",
-            )
-            .stage(1)
-            .sum_input();
-        let exhaust_tensor = d
-            .port(
-                "exhaust_tensor",
-                9,
-                "kg*m^2/s",
-                "body",
-                "sum of the motors' exhaust tensors mdot [(r.r) 1 - r r^T + J_e] about the CM, \
-                 body axes, row-major, kg*m^2/s (applied with variable_mass_moments = full)",
-            )
-            .stage(1)
-            .sum_input();
-        let mass = d
-            .port("mass", 1, "kg", "none", "vehicle mass, kg")
-            .stage(1)
-            .input();
-        let inertia = d
-            .port(
-                "inertia",
-                9,
-                "kg*m^2",
-                "body",
-                "inertia tensor about the CM, body axes, row-major, kg*m^2",
-            )
-            .stage(1)
-            .input();
-        let inertia_rate = d
-            .port(
-                "inertia_rate",
-                9,
-                "kg*m^2/s",
-                "body",
-                "d/dt of the inertia tensor seen in body axes, row-major, kg*m^2/s (applied \
-                 with variable_mass_moments = inertia_rate_only or full)",
-            )
-            .stage(1)
-            .input();
+        let inputs = FlightInputs::declare(d);
 
-        let initial = match initial {
-            Some(ic) => Start::Params(ic),
-            None => Start::Inputs(InitialInputs {
-                position_ecef: d
-                    .port(
-                        "initial_position_ecef",
-                        3,
-                        "m",
-                        "ecef",
-                        "initial CM position, ECEF, m (initial input, read in initialise)",
-                    )
-                    .initial_input(),
-                velocity_rel_ecef: d
-                    .port(
-                        "initial_velocity_rel_ecef",
-                        3,
-                        "m/s",
-                        "ecef",
-                        "initial velocity relative to the Earth, ECEF components, m/s (initial \
-                         input)",
-                    )
-                    .initial_input(),
-                dcm_body_from_ecef: d
-                    .port(
-                        "initial_dcm_body_from_ecef",
-                        9,
-                        "1",
-                        "body<-ecef",
-                        "initial attitude C_BE (v_body = C_BE v_ecef), row-major (initial input)",
-                    )
-                    .initial_input(),
-                rate_inertial_body: d
-                    .port(
-                        "initial_rate_inertial_body",
-                        3,
-                        "rad/s",
-                        "body",
-                        "initial angular velocity relative to ECI, body axes, rad/s (initial \
-                         input)",
-                    )
-                    .initial_input(),
-            }),
-        };
+        let initial = Start::declare(initial, d);
 
         Ok(Box::new(SixDofQuaternion {
             initial,
             variable_mass: p.variable_mass_moments,
-            time,
-            earth_rotation_rate,
-            earth_semi_major_axis,
-            earth_flattening,
+            earth,
             position_eci,
             velocity_eci,
             quaternion_body_from_eci,
             rate_inertial_body,
-            position_ecef,
-            velocity_rel_ecef,
-            dcm_body_from_ecef,
+            ecef,
             velocity_rel_body,
             rate_rel_earth_body,
-            gravitation_ecef,
-            force_body,
-            moment_body,
-            exhaust_tensor,
-            mass,
-            inertia,
-            inertia_rate,
+            inputs,
         }))
     }
 
@@ -638,16 +201,14 @@ impl SixDofQuaternion {
     /// Stage 0: the kinematic outputs of the states, time and the Earth rate.
     fn kinematics(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let s = self.state_of(io)?;
-        let t = io.scalar(self.time);
-        let omega_earth = io.scalar(self.earth_rotation_rate);
+        let t = io.scalar(self.earth.time);
+        let omega_earth = io.scalar(self.earth.rotation_rate);
         let c_be = quaternion_eom::dcm_body_from_ecef(t, omega_earth, &s);
         let r = quaternion_eom::position_ecef(t, omega_earth, &s);
         let v_rel = quaternion_eom::velocity_rel_ecef(t, omega_earth, &s);
         let v_rel_body = c_be * v_rel;
         let w_rel = s.omega_body - c_be * Vector3::new(0.0, 0.0, omega_earth);
-        io.set(self.position_ecef, r.as_slice());
-        io.set(self.velocity_rel_ecef, v_rel.as_slice());
-        io.set(self.dcm_body_from_ecef, &row_major(&c_be));
+        self.ecef.write(io, &r, &v_rel, &c_be);
         io.set(self.velocity_rel_body, v_rel_body.as_slice());
         io.set(self.rate_rel_earth_body, w_rel.as_slice());
         Ok(())
@@ -656,24 +217,13 @@ impl SixDofQuaternion {
     /// Stage 1: the 13 state derivatives.
     fn state_derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let s = self.state_of(io)?;
-        let mass = io.scalar(self.mass);
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(ModelError::domain(
-                "six_dof_quaternion: input `mass` must be positive and finite",
-            ));
-        }
-        let inputs = Euler231Inputs {
-            mass,
-            inertia: from_row_major(&io.matrix3(self.inertia)),
-            inertia_rate: from_row_major(&io.matrix3(self.inertia_rate)),
-            exhaust_tensor: from_row_major(&io.matrix3(self.exhaust_tensor)),
-            force_body: Vector3::from(io.vector3(self.force_body)),
-            moment_body: Vector3::from(io.vector3(self.moment_body)),
-            gravitation_ecef: Vector3::from(io.vector3(self.gravitation_ecef)),
-            omega_earth: io.scalar(self.earth_rotation_rate),
-            variable_mass: self.variable_mass,
-        };
-        let dx = quaternion_eom::derivatives(&s, &inputs, io.scalar(self.time));
+        let inputs = self.inputs.read(
+            io,
+            "six_dof_quaternion",
+            io.scalar(self.earth.rotation_rate),
+            self.variable_mass,
+        )?;
+        let dx = quaternion_eom::derivatives(&s, &inputs, io.scalar(self.earth.time));
         if !dx.iter().all(|v| v.is_finite()) {
             return Err(ModelError::domain(
                 "six_dof_quaternion: non-finite state derivative (singular `inertia`, or a \
@@ -688,25 +238,6 @@ impl SixDofQuaternion {
     }
 }
 
-/// Reads a host Earth constant and checks it.
-fn earth_constant(
-    io: &IoMut<'_>,
-    h: Input,
-    name: &str,
-    ok: impl Fn(f64) -> bool,
-    what: &str,
-) -> Result<f64, ModelError> {
-    let v = io.scalar(h);
-    if v.is_finite() && ok(v) {
-        Ok(v)
-    } else {
-        Err(ModelError::parameter(format!(
-            "six_dof_quaternion: Earth constant `{name}` (input from sim.{name}) must be {what}, \
-             got {v}"
-        )))
-    }
-}
-
 /// The 13 states of the geodetic parameters on `ellipsoid` at time `t` (s), Omega in rad/s.
 fn state_from_params(
     ic: &Initial,
@@ -714,41 +245,7 @@ fn state_from_params(
     omega_earth: f64,
     t: f64,
 ) -> Result<QuaternionState, ModelError> {
-    // Below -N (1 - e^2) the inward normal has crossed the equatorial plane: not a
-    // geodetic position of this latitude.
-    let deepest = -ellipsoid.prime_vertical_radius(ic.latitude) * (1.0 - ellipsoid.e2());
-    if ic.height <= deepest {
-        return Err(ModelError::parameter(format!(
-            "parameter `geodetic_altitude` must be above -N (1 - e^2) = {deepest} m at this \
-             latitude, got {} m",
-            ic.height
-        )));
-    }
-    let r = ellipsoid.geodetic_to_ecef(ic.latitude, ic.longitude, ic.height);
-    let body_rates = match ic.rates {
-        RatesGiven::Inertial(w) => InitialBodyRates::Inertial(w),
-        RatesGiven::RelativeToEarth(w) => InitialBodyRates::RelativeToEarth(w),
-        RatesGiven::RelativeToNed(w) => InitialBodyRates::RelativeToNed {
-            rates: w,
-            meridian_radius: ellipsoid.meridian_radius(ic.latitude),
-            prime_vertical_radius: ellipsoid.prime_vertical_radius(ic.latitude),
-            height: ic.height,
-        },
-    };
-    let s = quaternion_eom::initial_state(
-        &InitialConditions {
-            position_ecef: r,
-            geodetic_latitude: ic.latitude,
-            longitude: ic.longitude,
-            velocity_ned: ic.velocity_ned,
-            yaw: ic.yaw,
-            pitch: ic.pitch,
-            roll: ic.roll,
-            body_rates,
-            omega_earth,
-        },
-        t,
-    );
+    let s = quaternion_eom::initial_state(&ic.conditions(ellipsoid, omega_earth)?, t);
     if !s.to_array().iter().all(|v| v.is_finite()) {
         return Err(ModelError::parameter(
             "six_dof_quaternion: the initial conditions give a non-finite state (check \
@@ -765,32 +262,12 @@ fn state_from_inputs(
     h: &InitialInputs,
     omega_earth: f64,
 ) -> Result<QuaternionState, ModelError> {
-    let r = Vector3::from(io.vector3(h.position_ecef));
-    let v = Vector3::from(io.vector3(h.velocity_rel_ecef));
-    let c = io.matrix3(h.dcm_body_from_ecef);
-    let w = Vector3::from(io.vector3(h.rate_inertial_body));
-    for (name, values) in [
-        ("initial_position_ecef", r.as_slice()),
-        ("initial_velocity_rel_ecef", v.as_slice()),
-        ("initial_dcm_body_from_ecef", &c[..]),
-        ("initial_rate_inertial_body", w.as_slice()),
-    ] {
-        if !values.iter().all(|x| x.is_finite()) {
-            return Err(ModelError::model(format!(
-                "six_dof_quaternion: initial input `{name}` is not finite: {values:?}"
-            )));
-        }
-    }
-    let c_be = from_row_major(&c);
-    let orthonormality = (c_be * c_be.transpose() - Matrix3::identity()).amax();
-    if !(orthonormality <= DCM_ORTHONORMAL_TOL && c_be.determinant() > 0.0) {
-        return Err(ModelError::model(format!(
-            "six_dof_quaternion: initial input `initial_dcm_body_from_ecef` is not a rotation \
-             matrix (max |C C^T - I| = {orthonormality:e}, det = {}); connect it to a \
-             `dcm_body_from_ecef` output",
-            c_be.determinant()
-        )));
-    }
+    let HandedOver {
+        position_ecef: r,
+        velocity_rel_ecef: v,
+        c_be,
+        rate_inertial_body: w,
+    } = h.read(io, "six_dof_quaternion")?;
     let c_ei = crate::euler231_eom::dcm_ecef_from_eci(io.time(), omega_earth);
     let c_ie = c_ei.transpose();
     let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
@@ -804,31 +281,9 @@ fn state_from_inputs(
 
 impl Model for SixDofQuaternion {
     fn initialise(&mut self, io: &mut IoMut<'_>) -> Result<(), ModelError> {
-        let a = earth_constant(
-            io,
-            self.earth_semi_major_axis,
-            "earth_semi_major_axis",
-            |v| v > 0.0,
-            "positive (m)",
-        )?;
-        let f = earth_constant(
-            io,
-            self.earth_flattening,
-            "earth_flattening",
-            |v| (0.0..1.0).contains(&v),
-            "in [0, 1)",
-        )?;
-        let omega_earth = earth_constant(
-            io,
-            self.earth_rotation_rate,
-            "earth_rotation_rate",
-            |_| true,
-            "finite (rad/s)",
-        )?;
+        let (ellipsoid, omega_earth) = self.earth.read(io, "six_dof_quaternion")?;
         let s = match &self.initial {
-            Start::Params(ic) => {
-                state_from_params(ic, &Ellipsoid { a, f }, omega_earth, io.time())?
-            }
+            Start::Params(ic) => state_from_params(ic, &ellipsoid, omega_earth, io.time())?,
             Start::Inputs(h) => state_from_inputs(io, h, omega_earth)?,
         };
         io.set_state(self.position_eci, s.position_eci.as_slice());
@@ -839,28 +294,18 @@ impl Model for SixDofQuaternion {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        match io.stage() {
-            0 => self.kinematics(io),
-            1 => self.state_derivatives(io),
-            _ => Err(ModelError::model(
-                "six_dof_quaternion has two call stages (0 and 1)",
-            )),
-        }
+        two_stages(
+            io,
+            "six_dof_quaternion",
+            |io| self.kinematics(io),
+            |io| self.state_derivatives(io),
+        )
     }
 }
 
 /// Parameter documentation of `six_dof_quaternion` (the parameters of `six_dof_euler231`).
 const PARAMS: &[ParamDoc] = &[
-    ParamDoc {
-        name: "initial_state",
-        unit: "1",
-        doc: "where the initial state comes from: \"params\" (default: the geodetic \
-              parameters below, which are then required) or \"inputs\" (a hand-over: the \
-              initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
-              initial_dcm_body_from_ecef, initial_rate_inertial_body, read when the model is \
-              first enabled and connected explicitly, e.g. to a rail_launch's outputs; the \
-              geodetic parameters and rates must then be absent)",
-    },
+    initial_conditions::INITIAL_STATE_DOC,
     ParamDoc {
         name: "geodetic_latitude_deg",
         unit: "deg",
@@ -872,48 +317,23 @@ const PARAMS: &[ParamDoc] = &[
         doc: "initial longitude, east positive, in [-360, 360] (required; at a pole it fixes \
               the NED axes the attitude and velocity refer to)",
     },
-    ParamDoc {
-        name: "geodetic_altitude",
-        unit: "m",
-        doc: "initial height above the ellipsoid of sim.earth_semi_major_axis and \
-              sim.earth_flattening (required)",
-    },
-    ParamDoc {
-        name: "velocity_rel_ned",
-        unit: "m/s",
-        doc: "initial velocity relative to the Earth, geodetic NED components [N, E, D] \
-              (required)",
-    },
+    initial_conditions::GEODETIC_ALTITUDE_DOC,
+    initial_conditions::VELOCITY_REL_NED_DOC,
     ParamDoc {
         name: "euler321_deg",
         unit: "deg",
         doc: "initial attitude [yaw, pitch, roll], 3-2-1 from geodetic NED; yaw and roll in \
               [-360, 360], pitch in [-90, 90] (required); every attitude is accepted",
     },
-    ParamDoc {
-        name: "rate_inertial_body_deg_s",
-        unit: "deg/s",
-        doc: "initial body angular velocity relative to ECI, body axes [p, q, r]; exactly one \
-              of the three rate parameters is required",
-    },
-    ParamDoc {
-        name: "rate_rel_earth_body_deg_s",
-        unit: "deg/s",
-        doc: "initial body angular velocity relative to the Earth (ECEF), body axes; the NESC \
-              \"local rates\" (no transport rate)",
-    },
+    initial_conditions::RATE_INERTIAL_BODY_DOC,
+    initial_conditions::RATE_REL_EARTH_BODY_DOC,
     ParamDoc {
         name: "rate_rel_ned_body_deg_s",
         unit: "deg/s",
         doc: "initial body angular velocity relative to geodetic NED (Earth rate plus \
               transport rate with the radii of curvature), body axes; refused at the poles",
     },
-    ParamDoc {
-        name: "variable_mass_moments",
-        unit: "1",
-        doc: "variable-mass moments: none | inertia_rate_only | full (default full: -Idot w \
-              and the exhaust tensor's jet damping)",
-    },
+    initial_conditions::VARIABLE_MASS_MOMENTS_DOC,
 ];
 
 /// The `six_dof_quaternion` kind.
@@ -940,79 +360,21 @@ pub const KIND: KindInfo = KindInfo {
 mod tests {
     use super::*;
     use crate::attitude::{dcm_321, euler321_from_dcm, rotation_angle_between};
+    use crate::test_harness::{self, *};
     use crate::LIBRARY;
+    use nalgebra::Matrix3;
     use rts_environment::geodesy::{self, Ellipsoid};
     use rts_environment::gravity;
-    use rts_plugin_api::decl::{PortDecl, PortRole, INPUT_ROLES, OUTPUT_ROLES, STATE_ROLES};
-    use rts_plugin_api::instance::{Instance, StaticInstance};
+    use rts_plugin_api::decl::{PortDecl, PortRole, INPUT_ROLES, STATE_ROLES};
+    use rts_plugin_api::instance::Instance;
     use rts_plugin_api::{Buffers, ErrorKind};
     use serde_json::json;
-    use std::collections::HashMap;
 
-    const FT: f64 = 0.3048;
-    const WGS84_A: f64 = 6_378_137.0;
-    const WGS84_F: f64 = 1.0 / 298.257_223_563;
-    const OMEGA: f64 = 7.292_115e-5;
-    const GM: f64 = 3.986_004_418e14;
-    const J2: f64 = 1.082_629_821e-3;
-    const SLUG: f64 = 14.593_902_9;
-    const SLUG_FT2: f64 = SLUG * FT * FT;
     const QUAT: &str = "six_dof_quaternion";
     const EULER: &str = "six_dof_euler231";
 
-    /// A statically linked instance of either dynamics kind with named buffers, driven like
-    /// the host drives it.
-    struct Harness {
-        inst: StaticInstance,
-        inputs: Vec<f64>,
-        states: Vec<f64>,
-        outputs: Vec<f64>,
-        derivatives: Vec<f64>,
-        layout: HashMap<(bool, bool, String), (usize, usize)>,
-    }
-
-    fn offsets(inst: &StaticInstance, roles: &[PortRole]) -> Vec<(String, usize, usize)> {
-        let mut at = 0;
-        let mut v = Vec::new();
-        for p in &inst.declaration().ports {
-            if roles.contains(&p.role) {
-                v.push((p.name.clone(), at, p.size as usize));
-                at += p.size as usize;
-            }
-        }
-        v
-    }
-
     fn create_kind(kind: &str, params: serde_json::Value) -> Result<Harness, ModelError> {
-        let inst = rts_plugin_api::testing::create(&LIBRARY, kind, params.clone())?;
-        let decl = inst.declaration().clone();
-        let mut layout = HashMap::new();
-        for (roles, key) in [
-            (&INPUT_ROLES[..], (true, false)),
-            (&STATE_ROLES[..], (false, true)),
-            (&OUTPUT_ROLES[..], (false, false)),
-        ] {
-            for (name, at, size) in offsets(&inst, roles) {
-                layout.insert((key.0, key.1, name), (at, size));
-            }
-        }
-        let mut h = Harness {
-            inputs: vec![0.0; decl.len_of(&INPUT_ROLES)],
-            states: decl
-                .ports
-                .iter()
-                .filter(|p| p.role == PortRole::State)
-                .flat_map(|p| p.initial.clone())
-                .collect(),
-            outputs: vec![0.0; decl.len_of(&OUTPUT_ROLES)],
-            derivatives: vec![f64::NAN; decl.len_of(&STATE_ROLES)],
-            inst,
-            layout,
-        };
-        h.set_input("earth_semi_major_axis", &[WGS84_A]);
-        h.set_input("earth_flattening", &[WGS84_F]);
-        h.set_input("earth_rotation_rate", &[OMEGA]);
-        Ok(h)
+        test_harness::create(kind, params)
     }
 
     fn create(params: serde_json::Value) -> Result<Harness, ModelError> {
@@ -1020,62 +382,6 @@ mod tests {
     }
 
     impl Harness {
-        fn range(&self, key: (bool, bool), name: &str) -> std::ops::Range<usize> {
-            let (at, size) = self.layout[&(key.0, key.1, name.to_string())];
-            at..at + size
-        }
-        fn set_input(&mut self, name: &str, v: &[f64]) {
-            let r = self.range((true, false), name);
-            self.inputs[r].copy_from_slice(v);
-        }
-        fn set_state(&mut self, name: &str, v: &[f64]) {
-            let r = self.range((false, true), name);
-            self.states[r].copy_from_slice(v);
-        }
-        fn state(&self, name: &str) -> &[f64] {
-            &self.states[self.range((false, true), name)]
-        }
-        /// An output, or a state of that name (readers resolve by port name).
-        fn port(&self, name: &str) -> &[f64] {
-            let key = (false, false, name.to_string());
-            match self.layout.get(&key) {
-                Some(&(at, size)) => &self.outputs[at..at + size],
-                None => self.state(name),
-            }
-        }
-        fn derivative(&self, name: &str) -> &[f64] {
-            &self.derivatives[self.range((false, true), name)]
-        }
-        fn vec3(&self, name: &str) -> Vector3<f64> {
-            Vector3::from_column_slice(self.port(name))
-        }
-        fn initialise(&mut self) -> Result<(), ModelError> {
-            self.inst.initialise(Buffers {
-                time: 0.0,
-                stage: 0,
-                inputs: &self.inputs,
-                states: &mut self.states,
-                outputs: &mut self.outputs,
-                derivatives: &mut [],
-            })
-        }
-        fn call(&mut self, time: f64, stage: u32) -> Result<(), ModelError> {
-            let r = self.range((true, false), "time");
-            self.inputs[r].copy_from_slice(&[time]);
-            self.inst.derivatives(Buffers {
-                time,
-                stage,
-                inputs: &self.inputs,
-                states: &mut self.states,
-                outputs: &mut self.outputs,
-                derivatives: &mut self.derivatives,
-            })
-        }
-        fn set_vehicle(&mut self, mass: f64, inertia_diag: [f64; 3]) {
-            self.set_input("mass", &[mass]);
-            let [a, b, c] = inertia_diag;
-            self.set_input("inertia", &[a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, c]);
-        }
         /// Stage 0, J2 gravitation of the NESC core sims' constants, stage 1.
         fn evaluate(&mut self, t: f64) -> Result<(), ModelError> {
             self.call(t, 0)?;
@@ -1085,63 +391,8 @@ mod tests {
         }
     }
 
-    fn case_1_params() -> serde_json::Value {
-        json!({
-            "geodetic_latitude_deg": 0.0,
-            "longitude_deg": 0.0,
-            "geodetic_altitude": 30_000.0 * FT,
-            "velocity_rel_ned": [0.0, 0.0, 0.0],
-            "euler321_deg": [0.0, 0.0, 0.0],
-            "rate_inertial_body_deg_s": [0.0, 0.0, 0.0]
-        })
-    }
-
-    fn case_9_params() -> serde_json::Value {
-        json!({
-            "geodetic_latitude_deg": 0.0,
-            "longitude_deg": 0.0,
-            "geodetic_altitude": 0.0,
-            "velocity_rel_ned": [0.0, 1000.0 * FT, -1000.0 * FT],
-            "euler321_deg": [90.0, 0.0, 0.0],
-            "rate_rel_earth_body_deg_s": [0.0, 0.0, 0.0]
-        })
-    }
-
-    fn general_params() -> serde_json::Value {
-        json!({
-            "geodetic_latitude_deg": 45.0,
-            "longitude_deg": 30.0,
-            "geodetic_altitude": 1000.0,
-            "velocity_rel_ned": [120.0, -80.0, -300.0],
-            "euler321_deg": [60.0, 20.0, -30.0],
-            "rate_rel_earth_body_deg_s": [1.0, -2.0, 3.0]
-        })
-    }
-
-    fn with(
-        mut params: serde_json::Value,
-        key: &str,
-        value: serde_json::Value,
-    ) -> serde_json::Value {
-        params[key] = value;
-        params
-    }
-
-    fn without(mut params: serde_json::Value, key: &str) -> serde_json::Value {
-        if let Some(o) = params.as_object_mut() {
-            o.remove(key);
-        }
-        params
-    }
-
     fn param_error(params: serde_json::Value) -> ModelError {
-        match create(params) {
-            Ok(_) => panic!("expected a parameter error"),
-            Err(e) => {
-                assert_eq!(e.kind, ErrorKind::Parameter, "{e}");
-                e
-            }
-        }
+        test_harness::param_error(KIND.name, params)
     }
 
     /// |a - b| / max(|a|, |b|), 0 when both are 0.
@@ -1183,19 +434,7 @@ mod tests {
             ("inertia", Input, 9, "kg*m^2", "body", 1),
             ("inertia_rate", Input, 9, "kg*m^2/s", "body", 1),
         ];
-        assert_eq!(decl.ports.len(), expected.len());
-        for (p, e) in decl.ports.iter().zip(expected) {
-            let got = (
-                p.name.as_str(),
-                p.role,
-                p.size,
-                p.unit.as_str(),
-                p.frame.as_str(),
-                p.stage,
-            );
-            assert_eq!(got, *e);
-            assert!(!p.doc.is_empty());
-        }
+        assert_ports(decl, expected);
         assert_eq!(decl.stages(), 2);
         assert_eq!(decl.len_of(&STATE_ROLES), quaternion_eom::STATE_LEN);
         let atol: Vec<f64> = decl
@@ -1612,36 +851,7 @@ mod tests {
 
     #[test]
     fn variable_mass_switch() {
-        let mut got = Vec::new();
-        for mode in ["none", "inertia_rate_only", "full"] {
-            let mut h =
-                create(with(case_1_params(), "variable_mass_moments", json!(mode))).unwrap();
-            h.initialise().unwrap();
-            h.set_state("rate_inertial_body", &[0.5, 0.0, 0.0]);
-            h.set_vehicle(10.0, [2.0, 3.0, 4.0]);
-            h.set_input(
-                "inertia_rate",
-                &[-0.2, 0.0, 0.0, 0.0, -0.3, 0.0, 0.0, 0.0, -0.3],
-            );
-            h.set_input(
-                "exhaust_tensor",
-                &[0.1, 0.0, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.4],
-            );
-            h.call(0.0, 0).unwrap();
-            h.call(0.0, 1).unwrap();
-            got.push(h.derivative("rate_inertial_body")[0]);
-        }
-        // p along a principal axis: I_x dp/dt = -Idot_x p - E_x p (ulps)
-        let expected = [0.0, 0.2 * 0.5 / 2.0, (0.2 - 0.1) * 0.5 / 2.0];
-        for (g, e) in got.iter().zip(expected) {
-            assert!((g - e).abs() < 1e-16, "{got:?} vs {expected:?}");
-        }
-        let e = param_error(with(
-            case_1_params(),
-            "variable_mass_moments",
-            json!("half"),
-        ));
-        assert!(e.message.contains("variable_mass_moments"), "{e}");
+        check_variable_mass_switch(KIND.name);
     }
 
     #[test]
@@ -1679,62 +889,17 @@ mod tests {
         assert!((dq - k * (1.0 - 2.25) * 1.5).abs() < 1e-16);
 
         h.set_state("quaternion_body_from_eci", &[1.0, 0.0, 0.0, 0.0]);
-        h.set_vehicle(1.0, [1.0, 0.0, 1.0]);
-        let e = h.call(0.0, 1).unwrap_err();
-        assert!(
-            e.kind == ErrorKind::Domain && e.message.contains("inertia"),
-            "{e}"
-        );
-        h.set_vehicle(0.0, [1.0; 3]);
-        let e = h.call(0.0, 1).unwrap_err();
-        assert!(
-            e.kind == ErrorKind::Domain && e.message.contains("mass"),
-            "{e}"
-        );
-        let e = h.call(0.0, 2).unwrap_err();
-        assert!(e.message.contains("stages"), "{e}");
+        check_inertia_mass_and_stage_errors(&mut h);
     }
 
     #[test]
     fn parameter_errors_name_the_parameter() {
         let p = case_1_params();
-        let cases: Vec<(serde_json::Value, &[&str])> = vec![
-            (
-                without(p.clone(), "geodetic_altitude"),
-                &["geodetic_altitude"],
-            ),
-            (with(p.clone(), "altitude", json!(1.0)), &["altitude"]),
-            (
-                with(p.clone(), "euler321_deg", json!([1.0, 2.0])),
-                &["euler321_deg"],
-            ),
+        let mut cases = shared_param_error_cases(&p);
+        cases.extend::<[(serde_json::Value, &[&str]); 2]>([
             (
                 with(p.clone(), "geodetic_latitude_deg", json!(90.5)),
                 &["geodetic_latitude_deg"],
-            ),
-            (
-                with(p.clone(), "longitude_deg", json!(400.0)),
-                &["longitude_deg"],
-            ),
-            (
-                with(p.clone(), "euler321_deg", json!([0.0, 91.0, 0.0])),
-                &["euler321_deg", "pitch"],
-            ),
-            (
-                with(
-                    p.clone(),
-                    "rate_rel_earth_body_deg_s",
-                    json!([0.0, 0.0, 0.0]),
-                ),
-                &[
-                    "rate_inertial_body_deg_s",
-                    "rate_rel_earth_body_deg_s",
-                    "exactly one",
-                ],
-            ),
-            (
-                without(p.clone(), "rate_inertial_body_deg_s"),
-                &["exactly one", "none"],
             ),
             (
                 with(
@@ -1748,30 +913,9 @@ mod tests {
                 ),
                 &["rate_rel_ned_body_deg_s", "pole"],
             ),
-            (json!([1, 2]), &["JSON object"]),
-        ];
-        for (params, words) in cases {
-            let e = param_error(params.clone());
-            for w in words {
-                assert!(e.message.contains(w), "{params}: `{e}` lacks `{w}`");
-            }
-        }
-        for (name, value) in [
-            ("earth_semi_major_axis", 0.0),
-            ("earth_flattening", 1.0),
-            ("earth_rotation_rate", f64::NAN),
-        ] {
-            let mut h = create(case_1_params()).unwrap();
-            h.set_input(name, &[value]);
-            let e = h.initialise().unwrap_err();
-            assert!(
-                e.kind == ErrorKind::Parameter && e.message.contains(name),
-                "{e}"
-            );
-        }
-        let mut h = create(with(case_1_params(), "geodetic_altitude", json!(-7e6))).unwrap();
-        let e = h.initialise().unwrap_err();
-        assert!(e.message.contains("geodetic_altitude"), "{e}");
+        ]);
+        assert_param_errors(KIND.name, cases);
+        check_earth_constants_and_altitude(KIND.name);
         // rates relative to NED are fine away from the poles, and equal the Earth-relative
         // ones at rest
         let ned = with(

@@ -1,0 +1,439 @@
+//! The initial conditions shared by the 6-DOF kinds ([`crate::six_dof_euler231`],
+//! [`crate::six_dof_quaternion`]): their parameters (names, checks, documentation), the
+//! geodetic initial conditions they give, and the initial inputs of `initial_state: "inputs"`.
+
+use nalgebra::{Matrix3, Vector3};
+use rts_environment::geodesy::Ellipsoid;
+use rts_plugin_api::{Declarer, Input, IoMut, ModelError, ParamDoc};
+use serde::Deserialize;
+
+use crate::common::{check_finite, euler321_deg, from_row_major, geodetic_position, in_range};
+use crate::euler231_eom::{InitialBodyRates, InitialConditions, VariableMassMoments};
+
+/// Largest |C C^T - I| element accepted for `initial_dcm_body_from_ecef`.
+pub const DCM_ORTHONORMAL_TOL: f64 = 1e-9;
+
+/// cos(geodetic latitude) below which rates relative to NED are refused (a pole).
+pub const POLE_COS_LATITUDE: f64 = 1e-9;
+
+/// The flight-model parameters of the 6-DOF kinds, as written in JSON.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct Params {
+    #[serde(default)]
+    initial_state: InitialStateSource,
+    #[serde(default)]
+    geodetic_latitude_deg: Option<f64>,
+    #[serde(default)]
+    longitude_deg: Option<f64>,
+    #[serde(default)]
+    geodetic_altitude: Option<f64>,
+    #[serde(default)]
+    velocity_rel_ned: Option<[f64; 3]>,
+    #[serde(default)]
+    euler321_deg: Option<[f64; 3]>,
+    #[serde(default)]
+    rate_inertial_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    rate_rel_earth_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    rate_rel_ned_body_deg_s: Option<[f64; 3]>,
+    #[serde(default)]
+    pub(crate) variable_mass_moments: VariableMassMoments,
+}
+
+/// Where the initial state comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum InitialStateSource {
+    /// The geodetic parameters.
+    #[default]
+    Params,
+    /// The initial inputs (a hand-over from another model).
+    Inputs,
+}
+
+impl Params {
+    /// The names of the geodetic initial-condition parameters that are given.
+    fn given_initial_conditions(&self) -> Vec<&'static str> {
+        [
+            (
+                "geodetic_latitude_deg",
+                self.geodetic_latitude_deg.is_some(),
+            ),
+            ("longitude_deg", self.longitude_deg.is_some()),
+            ("geodetic_altitude", self.geodetic_altitude.is_some()),
+            ("velocity_rel_ned", self.velocity_rel_ned.is_some()),
+            ("euler321_deg", self.euler321_deg.is_some()),
+            (
+                "rate_inertial_body_deg_s",
+                self.rate_inertial_body_deg_s.is_some(),
+            ),
+            (
+                "rate_rel_earth_body_deg_s",
+                self.rate_rel_earth_body_deg_s.is_some(),
+            ),
+            (
+                "rate_rel_ned_body_deg_s",
+                self.rate_rel_ned_body_deg_s.is_some(),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect()
+    }
+
+    /// The geodetic initial conditions (`initial_state: "params"`), or `None` with
+    /// `initial_state: "inputs"` (when the geodetic parameters must be absent).
+    pub(crate) fn initial(&self, poles: Poles) -> Result<Option<Initial>, ModelError> {
+        match self.initial_state {
+            InitialStateSource::Params => Ok(Some(Initial::from_params(self, poles)?)),
+            InitialStateSource::Inputs => {
+                let given = self.given_initial_conditions();
+                if !given.is_empty() {
+                    return Err(ModelError::parameter(format!(
+                        "with initial_state = \"inputs\" the initial state comes from the \
+                         initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
+                         initial_dcm_body_from_ecef and initial_rate_inertial_body: remove the \
+                         parameter(s) {}",
+                        given
+                            .iter()
+                            .map(|n| format!("`{n}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )));
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+/// Whether a kind accepts an initial position at the poles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Poles {
+    /// Latitude strictly between -90 and 90 deg (spherical position coordinates).
+    Refused,
+    /// Latitude in [-90, 90] deg; rates relative to NED are refused at a pole.
+    Accepted,
+}
+
+fn required<T: Copy>(name: &str, value: Option<T>) -> Result<T, ModelError> {
+    value.ok_or_else(|| {
+        ModelError::parameter(format!(
+            "missing required parameter `{name}` (required with initial_state = \"params\", \
+             the default)"
+        ))
+    })
+}
+
+/// How the initial body rates were given (rad/s, body axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RatesGiven {
+    Inertial(Vector3<f64>),
+    RelativeToEarth(Vector3<f64>),
+    RelativeToNed(Vector3<f64>),
+}
+
+/// Validated initial conditions (SI, radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Initial {
+    latitude: f64,
+    longitude: f64,
+    height: f64,
+    velocity_ned: Vector3<f64>,
+    yaw: f64,
+    pitch: f64,
+    roll: f64,
+    rates: RatesGiven,
+}
+
+impl Initial {
+    fn from_params(p: &Params, poles: Poles) -> Result<Self, ModelError> {
+        let lat = required("geodetic_latitude_deg", p.geodetic_latitude_deg)?;
+        let longitude_deg = required("longitude_deg", p.longitude_deg)?;
+        let geodetic_altitude = required("geodetic_altitude", p.geodetic_altitude)?;
+        let velocity_rel_ned = required("velocity_rel_ned", p.velocity_rel_ned)?;
+        let euler321 = required("euler321_deg", p.euler321_deg)?;
+        match poles {
+            Poles::Refused => {
+                if !(lat.is_finite() && lat.abs() < 90.0) {
+                    return Err(ModelError::parameter(format!(
+                        "parameter `geodetic_latitude_deg` must be strictly between -90 and 90 \
+                         deg (the spherical position coordinates are singular at the poles; use \
+                         the quaternion 6-DOF model there), got {lat}"
+                    )));
+                }
+            }
+            Poles::Accepted => {
+                in_range("geodetic_latitude_deg", lat, -90.0, 90.0, "deg")?;
+            }
+        }
+        in_range("longitude_deg", longitude_deg, -360.0, 360.0, "deg")?;
+        check_finite("geodetic_altitude", &[geodetic_altitude])?;
+        check_finite("velocity_rel_ned", &velocity_rel_ned)?;
+        let [yaw, pitch, roll] = euler321_deg(euler321)?;
+        let mut given: Vec<(&str, RatesGiven)> = Vec::new();
+        let mut take =
+            |name: &'static str, value: Option<[f64; 3]>, kind: fn(Vector3<f64>) -> RatesGiven| {
+                if let Some(v) = value {
+                    check_finite(name, &v)?;
+                    given.push((name, kind(Vector3::from(v).map(f64::to_radians))));
+                }
+                Ok::<(), ModelError>(())
+            };
+        take(
+            "rate_inertial_body_deg_s",
+            p.rate_inertial_body_deg_s,
+            RatesGiven::Inertial,
+        )?;
+        take(
+            "rate_rel_earth_body_deg_s",
+            p.rate_rel_earth_body_deg_s,
+            RatesGiven::RelativeToEarth,
+        )?;
+        take(
+            "rate_rel_ned_body_deg_s",
+            p.rate_rel_ned_body_deg_s,
+            RatesGiven::RelativeToNed,
+        )?;
+        let rates = match given.as_slice() {
+            [(_, rates)] => *rates,
+            _ => {
+                let names: Vec<&str> = given.iter().map(|(n, _)| *n).collect();
+                return Err(ModelError::parameter(format!(
+                    "give exactly one of `rate_inertial_body_deg_s`, `rate_rel_earth_body_deg_s` \
+                     (the NESC \"local rates\") or `rate_rel_ned_body_deg_s` (deg/s, body \
+                     axes); got {}",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(" and ")
+                    }
+                )));
+            }
+        };
+        let latitude = lat.to_radians();
+        if poles == Poles::Accepted
+            && matches!(rates, RatesGiven::RelativeToNed(_))
+            && latitude.cos() < POLE_COS_LATITUDE
+        {
+            return Err(ModelError::parameter(
+                "parameter `rate_rel_ned_body_deg_s`: at a pole (geodetic_latitude_deg = +-90) \
+                 the NED transport rate is singular; give `rate_inertial_body_deg_s` or \
+                 `rate_rel_earth_body_deg_s`",
+            ));
+        }
+        Ok(Initial {
+            latitude,
+            longitude: longitude_deg.to_radians(),
+            height: geodetic_altitude,
+            velocity_ned: Vector3::from(velocity_rel_ned),
+            yaw: yaw.to_radians(),
+            pitch: pitch.to_radians(),
+            roll: roll.to_radians(),
+            rates,
+        })
+    }
+
+    /// The initial conditions of the equations on `ellipsoid`, with the Earth rate (rad/s).
+    pub(crate) fn conditions(
+        &self,
+        ellipsoid: &Ellipsoid,
+        omega_earth: f64,
+    ) -> Result<InitialConditions, ModelError> {
+        let r = geodetic_position(ellipsoid, self.latitude, self.longitude, self.height)?;
+        let body_rates = match self.rates {
+            RatesGiven::Inertial(w) => InitialBodyRates::Inertial(w),
+            RatesGiven::RelativeToEarth(w) => InitialBodyRates::RelativeToEarth(w),
+            RatesGiven::RelativeToNed(w) => InitialBodyRates::RelativeToNed {
+                rates: w,
+                meridian_radius: ellipsoid.meridian_radius(self.latitude),
+                prime_vertical_radius: ellipsoid.prime_vertical_radius(self.latitude),
+                height: self.height,
+            },
+        };
+        Ok(InitialConditions {
+            position_ecef: r,
+            geodetic_latitude: self.latitude,
+            longitude: self.longitude,
+            velocity_ned: self.velocity_ned,
+            yaw: self.yaw,
+            pitch: self.pitch,
+            roll: self.roll,
+            body_rates,
+            omega_earth,
+        })
+    }
+}
+
+/// The initial inputs of `initial_state: "inputs"`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct InitialInputs {
+    position_ecef: Input,
+    velocity_rel_ecef: Input,
+    dcm_body_from_ecef: Input,
+    rate_inertial_body: Input,
+}
+
+/// The state handed over through the initial inputs, checked: ECEF position (m), velocity
+/// relative to the Earth (m/s, ECEF), C_BE (a rotation) and the inertial body rates (rad/s).
+pub(crate) struct HandedOver {
+    pub position_ecef: Vector3<f64>,
+    pub velocity_rel_ecef: Vector3<f64>,
+    pub c_be: Matrix3<f64>,
+    pub rate_inertial_body: Vector3<f64>,
+}
+
+impl InitialInputs {
+    fn declare(d: &mut Declarer) -> Self {
+        InitialInputs {
+            position_ecef: d
+                .port(
+                    "initial_position_ecef",
+                    3,
+                    "m",
+                    "ecef",
+                    "initial CM position, ECEF, m (initial input, read in initialise)",
+                )
+                .initial_input(),
+            velocity_rel_ecef: d
+                .port(
+                    "initial_velocity_rel_ecef",
+                    3,
+                    "m/s",
+                    "ecef",
+                    "initial velocity relative to the Earth, ECEF components, m/s (initial \
+                     input)",
+                )
+                .initial_input(),
+            dcm_body_from_ecef: d
+                .port(
+                    "initial_dcm_body_from_ecef",
+                    9,
+                    "1",
+                    "body<-ecef",
+                    "initial attitude C_BE (v_body = C_BE v_ecef), row-major (initial input)",
+                )
+                .initial_input(),
+            rate_inertial_body: d
+                .port(
+                    "initial_rate_inertial_body",
+                    3,
+                    "rad/s",
+                    "body",
+                    "initial angular velocity relative to ECI, body axes, rad/s (initial \
+                     input)",
+                )
+                .initial_input(),
+        }
+    }
+
+    /// The handed-over state, checked (finite, C_BE a rotation); errors name `kind`.
+    pub(crate) fn read(&self, io: &IoMut<'_>, kind: &str) -> Result<HandedOver, ModelError> {
+        let r = Vector3::from(io.vector3(self.position_ecef));
+        let v = Vector3::from(io.vector3(self.velocity_rel_ecef));
+        let c = io.matrix3(self.dcm_body_from_ecef);
+        let w = Vector3::from(io.vector3(self.rate_inertial_body));
+        for (name, values) in [
+            ("initial_position_ecef", r.as_slice()),
+            ("initial_velocity_rel_ecef", v.as_slice()),
+            ("initial_dcm_body_from_ecef", &c[..]),
+            ("initial_rate_inertial_body", w.as_slice()),
+        ] {
+            if !values.iter().all(|x| x.is_finite()) {
+                return Err(ModelError::model(format!(
+                    "{kind}: initial input `{name}` is not finite: {values:?}"
+                )));
+            }
+        }
+        let c_be = from_row_major(&c);
+        let orthonormality = (c_be * c_be.transpose() - Matrix3::identity()).amax();
+        if !(orthonormality <= DCM_ORTHONORMAL_TOL && c_be.determinant() > 0.0) {
+            return Err(ModelError::model(format!(
+                "{kind}: initial input `initial_dcm_body_from_ecef` is not a rotation matrix \
+                 (max |C C^T - I| = {orthonormality:e}, det = {}); connect it to a \
+                 `dcm_body_from_ecef` output",
+                c_be.determinant()
+            )));
+        }
+        Ok(HandedOver {
+            position_ecef: r,
+            velocity_rel_ecef: v,
+            c_be,
+            rate_inertial_body: w,
+        })
+    }
+}
+
+/// Where `initialise` takes the initial state from.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Start {
+    /// The geodetic parameters.
+    Params(Initial),
+    /// The initial inputs.
+    Inputs(InitialInputs),
+}
+
+impl Start {
+    /// The start of [`Params::initial`]; declares the initial inputs when there are no
+    /// geodetic initial conditions.
+    pub(crate) fn declare(initial: Option<Initial>, d: &mut Declarer) -> Self {
+        match initial {
+            Some(ic) => Start::Params(ic),
+            None => Start::Inputs(InitialInputs::declare(d)),
+        }
+    }
+}
+
+/// Documentation of parameter `initial_state`.
+pub(crate) const INITIAL_STATE_DOC: ParamDoc = ParamDoc {
+    name: "initial_state",
+    unit: "1",
+    doc: "where the initial state comes from: \"params\" (default: the geodetic \
+          parameters below, which are then required) or \"inputs\" (a hand-over: the \
+          initial inputs initial_position_ecef, initial_velocity_rel_ecef, \
+          initial_dcm_body_from_ecef, initial_rate_inertial_body, read when the model is \
+          first enabled and connected explicitly, e.g. to a rail_launch's outputs; the \
+          geodetic parameters and rates must then be absent)",
+};
+
+/// Documentation of parameter `geodetic_altitude`.
+pub(crate) const GEODETIC_ALTITUDE_DOC: ParamDoc = ParamDoc {
+    name: "geodetic_altitude",
+    unit: "m",
+    doc: "initial height above the ellipsoid of sim.earth_semi_major_axis and \
+          sim.earth_flattening (required)",
+};
+
+/// Documentation of parameter `velocity_rel_ned`.
+pub(crate) const VELOCITY_REL_NED_DOC: ParamDoc = ParamDoc {
+    name: "velocity_rel_ned",
+    unit: "m/s",
+    doc: "initial velocity relative to the Earth, geodetic NED components [N, E, D] \
+          (required)",
+};
+
+/// Documentation of parameter `rate_inertial_body_deg_s`.
+pub(crate) const RATE_INERTIAL_BODY_DOC: ParamDoc = ParamDoc {
+    name: "rate_inertial_body_deg_s",
+    unit: "deg/s",
+    doc: "initial body angular velocity relative to ECI, body axes [p, q, r]; exactly one \
+          of the three rate parameters is required",
+};
+
+/// Documentation of parameter `rate_rel_earth_body_deg_s`.
+pub(crate) const RATE_REL_EARTH_BODY_DOC: ParamDoc = ParamDoc {
+    name: "rate_rel_earth_body_deg_s",
+    unit: "deg/s",
+    doc: "initial body angular velocity relative to the Earth (ECEF), body axes; the NESC \
+          \"local rates\" (no transport rate)",
+};
+
+/// Documentation of parameter `variable_mass_moments`.
+pub(crate) const VARIABLE_MASS_MOMENTS_DOC: ParamDoc = ParamDoc {
+    name: "variable_mass_moments",
+    unit: "1",
+    doc: "variable-mass moments: none | inertia_rate_only | full (default full: -Idot w \
+          and the exhaust tensor's jet damping)",
+};
