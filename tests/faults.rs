@@ -518,3 +518,219 @@ fn a_disabled_models_state_is_frozen_and_readable() {
         scaled[last]
     );
 }
+
+/// (name, time, condition) of every event.
+fn event_conditions(summary: &serde_json::Value) -> Vec<(String, f64, String)> {
+    body(summary)["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["name"].as_str().unwrap().to_string(),
+                e["time"].as_f64().unwrap(),
+                e["condition"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+/// State `name` (element 0) at event `k`.
+fn event_state(summary: &serde_json::Value, k: usize, name: &str) -> f64 {
+    body(summary)["events"][k]["states"][name][0]
+        .as_f64()
+        .unwrap()
+}
+
+// In the combination fixtures a = 2 e^(-t/2) and b = e^(-t), flown at rtol 1e-12. As in
+// `crossing_ends_the_phase_at_the_analytic_time`, a located crossing is within 1e-9 s of the
+// analytic time: the state error at rtol 1e-12 is ~1e-12 relative, which shifts a crossing of
+// a state decaying at rate r by ~1e-12 / r s (2e-12 s here), and the root finder's own time
+// tolerance is far below that; 1e-9 s leaves a wide margin. States at an event carry the same
+// 1e-12 relative error, checked at 1e-10 absolute.
+
+#[test]
+fn any_ends_the_phase_at_the_earlier_of_two_crossings() {
+    // b crosses 0.05 at ln(20) = 3.00 s, before a crosses 0.25 at ln(8) / 0.5 = 4.16 s.
+    let out_dir = TempDir::new("combo-any");
+    let out = run_fixture("combo_any.json", out_dir.path());
+    expect_exit(&out, 0);
+    let summary = read_summary(out_dir.path());
+    let ev = event_conditions(&summary);
+    assert_eq!(ev.len(), 2, "{ev:?}");
+    assert_eq!(ev[0].0, "phase:either");
+    let exact = 20.0_f64.ln();
+    assert!(
+        (ev[0].1 - exact).abs() < 1e-9,
+        "any ended at {} s, exact {exact} s (difference {:e} s)",
+        ev[0].1,
+        ev[0].1 - exact
+    );
+    assert_eq!(
+        ev[0].2,
+        format!(
+            "any(a.x crosses 0.25 down, b.x crosses 0.05 down) (fired: b.x crosses 0.05 down \
+             at {} s)",
+            ev[0].1
+        )
+    );
+    assert!((event_state(&summary, 0, "b.x") - 0.05).abs() < 1e-10);
+    assert!((event_state(&summary, 0, "a.x") - 2.0 * (-exact / 2.0).exp()).abs() < 1e-10);
+    assert_eq!((ev[1].0.as_str(), ev[1].1), ("phase:rest", 5.0));
+}
+
+#[test]
+fn all_ends_at_the_later_crossing_and_after_adds_its_delay_exactly() {
+    let out_dir = TempDir::new("combo-all");
+    let out = run_fixture("combo_all.json", out_dir.path());
+    expect_exit(&out, 0);
+    let summary = read_summary(out_dir.path());
+    let ev = event_conditions(&summary);
+    let names: Vec<&str> = ev.iter().map(|e| e.0.as_str()).collect();
+    assert_eq!(names, ["phase:both", "phase:hold", "phase:end"]);
+    // `all` ends at the later crossing, a's at ln(8) / 0.5 s; b's at ln(20) s stays fired.
+    let exact = 8.0_f64.ln() / 0.5;
+    assert!(
+        (ev[0].1 - exact).abs() < 1e-9,
+        "all ended at {} s, exact {exact} s (difference {:e} s)",
+        ev[0].1,
+        ev[0].1 - exact
+    );
+    let (head, fired) = ev[0].2.split_once(" (fired: ").unwrap();
+    assert_eq!(head, "all(a.x crosses 0.25 down, b.x crosses 0.05 down)");
+    let (b_part, a_part) = fired.split_once(", ").unwrap();
+    let b_time: f64 = b_part
+        .strip_prefix("b.x crosses 0.05 down at ")
+        .and_then(|s| s.strip_suffix(" s"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (b_time - 20.0_f64.ln()).abs() < 1e-9,
+        "b fired at {b_time} s"
+    );
+    assert_eq!(a_part, format!("a.x crosses 0.25 down at {} s)", ev[0].1));
+    assert!((event_state(&summary, 0, "a.x") - 0.25).abs() < 1e-10);
+    // `after phase:both` with delay 0.75 s: the event time plus the delay, to the last bit
+    // (a time member is reached by a step ending exactly there).
+    assert_eq!(ev[1].1, ev[0].1 + 0.75);
+    assert_eq!(ev[1].2, "after phase:both + 0.75 s");
+    // `end`: b is below 0.05 at entry, so that member fires at once; the phase waits for 6 s.
+    assert_eq!(ev[2].1, 6.0);
+    assert_eq!(
+        ev[2].2,
+        format!(
+            "all(b.x crosses 0.05 down, time 6) (fired: b.x crosses 0.05 down at {} s, time 6 at \
+             6 s)",
+            ev[1].1
+        )
+    );
+}
+
+#[test]
+fn nested_combinations_entry_members_and_simultaneous_members_in_json_order() {
+    let out_dir = TempDir::new("combo-nested");
+    let out = run_fixture("combo_nested.json", out_dir.path());
+    expect_exit(&out, 0);
+    let summary = read_summary(out_dir.path());
+    let ev = event_conditions(&summary);
+    let names: Vec<&str> = ev.iter().map(|e| e.0.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "phase:nested",
+            "phase:entry",
+            "phase:tie",
+            "phase:tie_all",
+            "phase:end"
+        ]
+    );
+    // any(all(a crosses 1 at ln(2) / 0.5 s, b crosses 0.05 at ln(20) s), time 10): the inner
+    // `all` completes at b's crossing.
+    let exact = 20.0_f64.ln();
+    assert!(
+        (ev[0].1 - exact).abs() < 1e-9,
+        "nested ended at {} s, exact {exact} s",
+        ev[0].1
+    );
+    assert!(
+        ev[0].2.starts_with(
+            "any(all(a.x crosses 1 down, b.x crosses 0.05 down), time 10) (fired: a.x crosses 1 \
+             down at 1.38"
+        ),
+        "{}",
+        ev[0].2
+    );
+    assert!(
+        ev[0]
+            .2
+            .ends_with(&format!(", b.x crosses 0.05 down at {} s)", ev[0].1)),
+        "{}",
+        ev[0].2
+    );
+    // `entry`: b (0.05) is already below 0.1, so the phase ends at once, without a step.
+    assert_eq!(ev[1].1, ev[0].1);
+    assert_eq!(
+        ev[1].2,
+        format!(
+            "any(time 100, b.x crosses 0.1 down) (fired: b.x crosses 0.1 down at {} s)",
+            ev[1].1
+        )
+    );
+    assert_eq!(
+        event_state(&summary, 1, "b.x"),
+        event_state(&summary, 0, "b.x")
+    );
+    // `tie`: two members on the same state and threshold locate at the same instant, a
+    // crossing 0.2 at ln(10) / 0.5 s; the first in JSON order fires and ends the `any`.
+    let exact = 10.0_f64.ln() / 0.5;
+    assert!(
+        (ev[2].1 - exact).abs() < 1e-9,
+        "tie at {} s, exact {exact}",
+        ev[2].1
+    );
+    assert_eq!(
+        ev[2].2,
+        format!(
+            "any(a.x crosses 0.2 either, a.x crosses 0.2 down) (fired: a.x crosses 0.2 either at \
+             {} s)",
+            ev[2].1
+        )
+    );
+    // `tie_all`: both fire at ln(20) / 0.5 s, listed in JSON order.
+    let exact = 20.0_f64.ln() / 0.5;
+    assert!(
+        (ev[3].1 - exact).abs() < 1e-9,
+        "tie at {} s, exact {exact}",
+        ev[3].1
+    );
+    assert_eq!(
+        ev[3].2,
+        format!(
+            "all(a.x crosses 0.1 down, a.x crosses 0.1 either) (fired: a.x crosses 0.1 down at {t} \
+             s, a.x crosses 0.1 either at {t} s)",
+            t = ev[3].1
+        )
+    );
+    assert!((event_state(&summary, 3, "a.x") - 0.1).abs() < 1e-10);
+    assert_eq!(ev[4].1, 7.0);
+}
+
+#[test]
+fn after_an_event_that_has_not_happened_is_a_wiring_error() {
+    let out_dir = TempDir::new("combo-after-unknown");
+    let out = run_fixture("combo_after_unknown.json", out_dir.path());
+    let error = expect_exit(&out, 5);
+    let text = String::from_utf8_lossy(&out.stderr).to_string();
+    for expected in [
+        "phase `one` until.after: `phase:two` is not the event of a phase listed before it in \
+         this body (`phase:<name>`)",
+        "phase `two` until.after: `phase:on` is not the event of a phase listed before it in \
+         this body (`phase:<name>`) (did you mean `phase:one`?)",
+    ] {
+        assert!(
+            text.contains(expected),
+            "`{expected}` missing from:\n{error}\n{text}"
+        );
+    }
+}

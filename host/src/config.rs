@@ -199,6 +199,46 @@ pub enum Condition {
         /// Event indicator name `<instance>.<port>`.
         event: String,
     },
+    /// At the first of its conditions to fire (ties in JSON order).
+    Any {
+        /// The conditions.
+        any: Vec<Condition>,
+    },
+    /// When every one of its conditions has fired; a member that has fired stays fired.
+    All {
+        /// The conditions.
+        all: Vec<Condition>,
+    },
+    /// At the time of an earlier event of this body (`phase:boost`) plus `delay`.
+    After {
+        /// Event name `phase:<name>` of a phase listed before this one.
+        after: String,
+        /// Delay after the event, s (non-negative).
+        delay: f64,
+    },
+}
+
+impl Condition {
+    /// Check the numbers of a condition and of every member of a combination.
+    fn check(&self, phase: &str) -> Result<(), String> {
+        match self {
+            Condition::Time { time } if !time.is_finite() => {
+                Err(format!("phase `{phase}`: time must be finite"))
+            }
+            Condition::After { delay, .. } if !(delay.is_finite() && *delay >= 0.0) => Err(
+                format!("phase `{phase}`: delay must be finite and non-negative, got {delay}"),
+            ),
+            Condition::Any { any: list } | Condition::All { all: list } => {
+                if list.is_empty() {
+                    return Err(format!(
+                        "phase `{phase}`: `any` and `all` need at least one condition"
+                    ));
+                }
+                list.iter().try_for_each(|c| c.check(phase))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 /// How CSV columns are named.
@@ -381,14 +421,7 @@ fn check(loaded: &LoadedFlightModel) -> Result<(), ConfigError> {
                     ));
                 }
             }
-            if let Condition::Time { time } = p.until {
-                if !time.is_finite() {
-                    return Err(invalid(
-                        path,
-                        format!("phase `{}`: time must be finite", p.name),
-                    ));
-                }
-            }
+            p.until.check(&p.name).map_err(|m| invalid(path, m))?;
             if let Some(h) = p.h_max {
                 if !(h.is_finite() && h > 0.0) {
                     return Err(invalid(
@@ -472,6 +505,28 @@ mod tests {
         let text = MINIMAL.replace("\"plugins\"", "\"plugns\": [], \"plugins\"");
         let err = parse(Path::new("t.json"), &text).unwrap_err().to_string();
         assert!(err.contains("unknown field `plugns`"), "{err}");
+    }
+
+    #[test]
+    fn combinations_parse_and_their_members_are_checked() {
+        let text = MINIMAL.replace(
+            r#"{"time": 1.0}"#,
+            r#"{"any": [{"all": [{"time": 1.0}, {"variable": "a.x", "crosses": 1.0,
+                "direction": "up"}]}, {"after": "phase:p", "delay": 2.0}]}"#,
+        );
+        let m = parse(Path::new("t.json"), &text).unwrap();
+        assert!(matches!(&m.model.phases[0].until, Condition::Any { any } if any.len() == 2));
+        for (bad, message) in [
+            (r#"{"any": []}"#, "need at least one condition"),
+            (
+                r#"{"all": [{"after": "phase:p", "delay": -1.0}]}"#,
+                "delay must be",
+            ),
+        ] {
+            let text = MINIMAL.replace(r#"{"time": 1.0}"#, bad);
+            let err = parse(Path::new("t.json"), &text).unwrap_err().to_string();
+            assert!(err.contains(message), "{err}");
+        }
     }
 
     #[test]

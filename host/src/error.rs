@@ -183,6 +183,19 @@ pub enum WiringProblem {
         /// Did-you-mean suggestion.
         hint: String,
     },
+    /// An `after` condition names an event that is not a phase of this body listed before.
+    #[error(
+        "phase `{phase}` until.after: `{name}` is not the event of a phase listed before it in \
+         this body (`phase:<name>`){hint}"
+    )]
+    UnknownEvent {
+        /// The phase whose condition names it.
+        phase: String,
+        /// The name.
+        name: String,
+        /// Did-you-mean suggestion.
+        hint: String,
+    },
 }
 
 /// All wiring problems of a flight model.

@@ -448,6 +448,8 @@ fn holds_at_entry(direction: CrossingDirection, g: f64) -> bool {
 }
 
 fn describe(until: &EndCondition) -> String {
+    let list =
+        |members: &[EndCondition]| members.iter().map(describe).collect::<Vec<_>>().join(", ");
     match until {
         EndCondition::Time(t) => format!("time {t}"),
         EndCondition::Crossing {
@@ -456,6 +458,167 @@ fn describe(until: &EndCondition) -> String {
             direction,
             ..
         } => format!("{name} crosses {value} {direction:?}").to_lowercase(),
+        EndCondition::Any(members) => format!("any({})", list(members)),
+        EndCondition::All(members) => format!("all({})", list(members)),
+        EndCondition::After { name, delay, .. } => format!("after {name} + {delay} s"),
+    }
+}
+
+/// One member (a leaf) of a phase's condition during the run.
+#[derive(Debug, Clone, Copy)]
+enum Leaf {
+    /// Fires when the time reaches it (an `after` resolved at phase entry).
+    Time(f64),
+    /// Fires when the store value crosses the threshold.
+    Crossing {
+        slot: usize,
+        value: f64,
+        direction: CrossingDirection,
+    },
+}
+
+/// The shape of a condition, over indices into `Ending::leaves` (numbered in JSON order).
+enum Tree {
+    Leaf(usize),
+    Any(Vec<Tree>),
+    All(Vec<Tree>),
+}
+
+/// A phase's condition during the run: which members fired, and when.
+struct Ending {
+    tree: Tree,
+    leaves: Vec<Leaf>,
+    /// Description of every leaf.
+    text: Vec<String>,
+    /// Firing time of every leaf.
+    fired: Vec<Option<f64>>,
+    /// Leaves in the order they fired.
+    order: Vec<usize>,
+    /// Condition value of every unfired crossing at the start of the step.
+    g_prev: Vec<Option<f64>>,
+}
+
+impl Ending {
+    fn new(until: &EndCondition, events: &[EventRecord]) -> Self {
+        let mut e = Ending {
+            tree: Tree::Leaf(0),
+            leaves: Vec::new(),
+            text: Vec::new(),
+            fired: Vec::new(),
+            order: Vec::new(),
+            g_prev: Vec::new(),
+        };
+        e.tree = e.build(until, events);
+        e.fired = vec![None; e.leaves.len()];
+        e.g_prev = vec![None; e.leaves.len()];
+        e
+    }
+
+    fn build(&mut self, c: &EndCondition, events: &[EventRecord]) -> Tree {
+        let leaf = match c {
+            EndCondition::Time(t) => Leaf::Time(*t),
+            EndCondition::Crossing {
+                slot,
+                value,
+                direction,
+                ..
+            } => Leaf::Crossing {
+                slot: *slot,
+                value: *value,
+                direction: *direction,
+            },
+            // Wiring checked that the event is an earlier phase's, which has happened.
+            EndCondition::After { phase, delay, .. } => Leaf::Time(events[*phase].time + delay),
+            EndCondition::Any(m) => {
+                return Tree::Any(m.iter().map(|c| self.build(c, events)).collect())
+            }
+            EndCondition::All(m) => {
+                return Tree::All(m.iter().map(|c| self.build(c, events)).collect())
+            }
+        };
+        self.leaves.push(leaf);
+        self.text.push(describe(c));
+        Tree::Leaf(self.leaves.len() - 1)
+    }
+
+    fn holds(&self, tree: &Tree) -> bool {
+        match tree {
+            Tree::Leaf(i) => self.fired[*i].is_some(),
+            Tree::Any(m) => m.iter().any(|t| self.holds(t)),
+            Tree::All(m) => m.iter().all(|t| self.holds(t)),
+        }
+    }
+
+    /// Mark leaf `i` fired at `t`; true if the whole condition now holds.
+    fn fire(&mut self, i: usize, t: f64) -> bool {
+        self.fired[i] = Some(t);
+        self.order.push(i);
+        self.holds(&self.tree)
+    }
+
+    /// Fire, in JSON order, the members already true at phase entry; true if that ends the
+    /// phase.
+    fn fire_at_entry(&mut self, ev: &Evaluator, t: f64) -> bool {
+        for i in 0..self.leaves.len() {
+            let now = match self.leaves[i] {
+                Leaf::Time(te) => t >= te,
+                Leaf::Crossing {
+                    slot,
+                    value,
+                    direction,
+                } => holds_at_entry(direction, condition_value(ev, slot, value)),
+            };
+            if now && self.fire(i, t) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The unfired crossings: (leaf, slot, value, direction).
+    fn crossings(&self) -> Vec<(usize, usize, f64, CrossingDirection)> {
+        (0..self.leaves.len())
+            .filter(|&i| self.fired[i].is_none())
+            .filter_map(|i| match self.leaves[i] {
+                Leaf::Crossing {
+                    slot,
+                    value,
+                    direction,
+                } => Some((i, slot, value, direction)),
+                Leaf::Time(_) => None,
+            })
+            .collect()
+    }
+
+    /// The earliest time of an unfired time member (infinity if none).
+    fn t_end(&self) -> f64 {
+        (0..self.leaves.len())
+            .filter(|&i| self.fired[i].is_none())
+            .filter_map(|i| match self.leaves[i] {
+                Leaf::Time(te) => Some(te),
+                Leaf::Crossing { .. } => None,
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The event record's text: the condition, and for a combination the members that fired.
+    fn condition(&self, until: &EndCondition) -> String {
+        match until {
+            EndCondition::Any(_) | EndCondition::All(_) => format!(
+                "{} (fired: {})",
+                describe(until),
+                self.order
+                    .iter()
+                    .map(|&i| format!(
+                        "{} at {} s",
+                        self.text[i],
+                        self.fired[i].unwrap_or(f64::NAN)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            _ => describe(until),
+        }
     }
 }
 
@@ -559,28 +722,19 @@ fn fly(
                 message: format!("invalid integrator settings: {m}"),
             }
         })?;
-        let (t_end, crossing) = match &until {
-            EndCondition::Time(te) => (*te, None),
-            EndCondition::Crossing {
-                slot,
-                value,
-                direction,
-                ..
-            } => (f64::INFINITY, Some((*slot, *value, *direction))),
-        };
-        let ended_at_entry = match crossing {
-            None => *t >= t_end,
-            Some((slot, value, dir)) => holds_at_entry(dir, condition_value(ev, slot, value)),
-        };
+        let mut ending = Ending::new(&until, events);
+        let ended_at_entry = ending.fire_at_entry(ev, *t);
         let mut restart = true;
-        let mut g_prev = None;
+        let mut end_now = false;
         loop {
             if ended_at_entry {
                 break;
             }
             if restart {
                 // The store holds the state at t here; `start` leaves it at a trial point.
-                g_prev = crossing.map(|(s, v, _)| condition_value(ev, s, v));
+                for (i, slot, value, _) in ending.crossings() {
+                    ending.g_prev[i] = Some(condition_value(ev, slot, value));
+                }
                 stepper
                     .start(&mut System { evaluator: ev }, *t, y)
                     .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
@@ -588,16 +742,27 @@ fn fly(
             }
             let t_prev = *t;
             y_start.copy_from_slice(y);
+            let t_end = ending.t_end();
             let t_stop = t_end.min(clock.next_tick(ev));
             let t_new = stepper
                 .step(&mut System { evaluator: ev }, t_stop)
                 .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
             y.copy_from_slice(stepper.y());
             ev.evaluate(t_new, y, dydt)?;
-            if let (Some((slot, value, dir)), Some(gp)) = (crossing, g_prev) {
-                let g_new = condition_value(ev, slot, value);
-                if crossed(dir, gp, g_new) {
-                    let t_event = locate_crossing(
+            // Every member that fires in this step, with its time: crossings located on the
+            // dense output, time members at the end of the step.
+            let unfired = ending.crossings();
+            let g_new: Vec<f64> = unfired
+                .iter()
+                .map(|&(_, slot, value, _)| condition_value(ev, slot, value))
+                .collect();
+            let mut fires: Vec<(f64, usize, bool)> = Vec::new();
+            for (&(i, slot, value, dir), &gn) in unfired.iter().zip(&g_new) {
+                let Some(gp) = ending.g_prev[i] else {
+                    continue;
+                };
+                if crossed(dir, gp, gn) {
+                    let t_cross = locate_crossing(
                         |tt| {
                             stepper.dense(tt, &mut y_event);
                             ev.evaluate(tt, &y_event, dydt)?;
@@ -606,42 +771,74 @@ fn fly(
                         t_prev,
                         gp,
                         t_new,
-                        g_new,
+                        gn,
                     )?;
-                    // Land on the event by integrating again from the start of the step: the
-                    // dense output of a step that spans a discontinuity of the right-hand side
-                    // (a thrust cut-off at burnout) is less accurate than steps ending there.
-                    if t_event > t_prev {
-                        stepper
-                            .start(&mut System { evaluator: ev }, t_prev, &y_start)
-                            .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
-                        loop {
-                            let reached = stepper
-                                .step(&mut System { evaluator: ev }, t_event)
-                                .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
-                            let last = reached >= t_event;
-                            write_grid_rows(
-                                progress,
-                                &stepper,
-                                ev,
-                                &mut y_event,
-                                dydt,
-                                reached,
-                                !last,
-                            )?;
-                            if last {
-                                break;
-                            }
+                    fires.push((t_cross, i, true));
+                }
+            }
+            let located = !fires.is_empty();
+            if t_new >= t_end {
+                for i in 0..ending.leaves.len() {
+                    if let (None, Leaf::Time(te)) = (ending.fired[i], ending.leaves[i]) {
+                        if t_new >= te {
+                            fires.push((t_new, i, false));
                         }
-                        y.copy_from_slice(stepper.y());
-                    } else {
-                        y.copy_from_slice(&y_start);
                     }
-                    ev.evaluate(t_event, y, dydt)?;
-                    *t = t_event;
+                }
+            }
+            // In time order; members firing at the same instant in JSON order.
+            fires.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut crossing_end = None;
+            for &(tf, i, is_crossing) in &fires {
+                if ending.fire(i, tf) {
+                    if is_crossing {
+                        crossing_end = Some(tf);
+                    } else {
+                        end_now = true;
+                    }
                     break;
                 }
-                g_prev = Some(g_new);
+            }
+            if let Some(t_event) = crossing_end {
+                // Land on the event by integrating again from the start of the step: the
+                // dense output of a step that spans a discontinuity of the right-hand side
+                // (a thrust cut-off at burnout) is less accurate than steps ending there.
+                if t_event > t_prev {
+                    stepper
+                        .start(&mut System { evaluator: ev }, t_prev, &y_start)
+                        .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                    loop {
+                        let reached = stepper
+                            .step(&mut System { evaluator: ev }, t_event)
+                            .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                        let last = reached >= t_event;
+                        write_grid_rows(
+                            progress,
+                            &stepper,
+                            ev,
+                            &mut y_event,
+                            dydt,
+                            reached,
+                            !last,
+                        )?;
+                        if last {
+                            break;
+                        }
+                    }
+                    y.copy_from_slice(stepper.y());
+                } else {
+                    y.copy_from_slice(&y_start);
+                }
+                ev.evaluate(t_event, y, dydt)?;
+                *t = t_event;
+                break;
+            }
+            for (&(i, ..), &gn) in unfired.iter().zip(&g_new) {
+                ending.g_prev[i] = Some(gn);
+            }
+            if located {
+                // Locating left the store at a point inside the step.
+                ev.evaluate(t_new, y, dydt)?;
             }
             ev.step_accepted(t_new, dydt)?;
             ev.evaluate(t_new, y, dydt)?;
@@ -661,7 +858,7 @@ fn fly(
                 ev.evaluate(t_new, y, dydt)?;
             }
             *t = t_new;
-            if *t >= t_end {
+            if end_now {
                 break;
             }
             if clock.run_due(ev, *t, y, dydt)? {
@@ -678,7 +875,7 @@ fn fly(
         events.push(EventRecord {
             name: event_name.clone(),
             phase: phase_name.clone(),
-            condition: describe(&until),
+            condition: ending.condition(&until),
             time: *t,
             states: states_of(ev),
         });

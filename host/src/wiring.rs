@@ -151,6 +151,19 @@ pub enum EndCondition {
         /// Direction.
         direction: crate::config::CrossingDirection,
     },
+    /// The first of several conditions to fire.
+    Any(Vec<EndCondition>),
+    /// Every one of several conditions fired (each stays fired).
+    All(Vec<EndCondition>),
+    /// The time of an earlier phase's event plus a delay.
+    After {
+        /// Event name `phase:<name>` (for messages).
+        name: String,
+        /// Index of that phase in this body.
+        phase: usize,
+        /// Delay, s.
+        delay: f64,
+    },
 }
 
 /// The resolved plan of one phase.
@@ -465,8 +478,12 @@ pub fn wire(
     };
     let mut plans = Vec::new();
     let mut defaults = Vec::new();
-    for phase in phases {
-        match ctx.plan_phase(phase, &mut defaults) {
+    for (k, phase) in phases.iter().enumerate() {
+        let earlier: Vec<String> = phases[..k]
+            .iter()
+            .map(|p| format!("phase:{}", p.name))
+            .collect();
+        match ctx.plan_phase(phase, &earlier, &mut defaults) {
             Ok(plan) => plans.push(plan),
             Err(mut p) => problems.append(&mut p),
         }
@@ -575,6 +592,7 @@ impl Ctx<'_> {
     fn plan_phase(
         &self,
         phase: &PhaseSpec,
+        earlier: &[String],
         defaults: &mut Vec<DefaultConnection>,
     ) -> Result<PhasePlan, Vec<WiringProblem>> {
         let mut problems = Vec::new();
@@ -688,7 +706,32 @@ impl Ctx<'_> {
                     .collect()
             })
             .collect();
-        let until = match &phase.until {
+        let until = self.end_condition(&phase.until, phase, earlier, &enabled, &mut problems);
+        if !problems.is_empty() {
+            return Err(problems);
+        }
+        Ok(PhasePlan {
+            name: phase.name.clone(),
+            enabled,
+            gather,
+            order,
+            sums,
+            until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
+            h_max: phase.h_max,
+        })
+    }
+
+    /// Resolve a phase's `until` (every member of a combination), checking that each
+    /// crossing's variable is computed in the phase.
+    fn end_condition(
+        &self,
+        condition: &Condition,
+        phase: &PhaseSpec,
+        earlier: &[String],
+        enabled: &[bool],
+        problems: &mut Vec<WiringProblem>,
+    ) -> Option<EndCondition> {
+        let until = match condition {
             Condition::Time { time } => Some(EndCondition::Time(*time)),
             Condition::Crossing {
                 variable,
@@ -696,7 +739,7 @@ impl Ctx<'_> {
                 crosses,
                 direction,
             } => self
-                .condition_variable(variable, *element, &phase.name, &mut problems)
+                .condition_variable(variable, *element, &phase.name, problems)
                 .map(|slot| EndCondition::Crossing {
                     name: if *element > 0 {
                         format!("{variable}[{element}]")
@@ -750,6 +793,33 @@ impl Ctx<'_> {
                     }
                 }
             }
+            Condition::Any { any: list } | Condition::All { all: list } => {
+                // Resolve every member, so that all their problems are reported together.
+                let members: Vec<Option<EndCondition>> = list
+                    .iter()
+                    .map(|c| self.end_condition(c, phase, earlier, enabled, problems))
+                    .collect();
+                let members: Option<Vec<EndCondition>> = members.into_iter().collect();
+                members.map(|m| match condition {
+                    Condition::Any { .. } => EndCondition::Any(m),
+                    _ => EndCondition::All(m),
+                })
+            }
+            Condition::After { after, delay } => match earlier.iter().position(|e| e == after) {
+                Some(k) => Some(EndCondition::After {
+                    name: after.clone(),
+                    phase: k,
+                    delay: *delay,
+                }),
+                None => {
+                    problems.push(WiringProblem::UnknownEvent {
+                        phase: phase.name.clone(),
+                        name: after.clone(),
+                        hint: did_you_mean(after, earlier.iter().map(String::as_str)),
+                    });
+                    None
+                }
+            },
         };
         if let Some(EndCondition::Crossing { slot, name, .. }) = &until {
             let owner = self
@@ -758,7 +828,7 @@ impl Ctx<'_> {
                 .find(|v| v.slot <= *slot && *slot < v.slot + v.size)
                 .map(|v| v.producer);
             if let Some(p) = owner {
-                if !self.producer_enabled(p, &enabled) {
+                if !self.producer_enabled(p, enabled) {
                     problems.push(WiringProblem::SourceDisabled {
                         input: format!("until of phase `{}`", phase.name),
                         source_name: name.clone(),
@@ -767,18 +837,7 @@ impl Ctx<'_> {
                 }
             }
         }
-        if !problems.is_empty() {
-            return Err(problems);
-        }
-        Ok(PhasePlan {
-            name: phase.name.clone(),
-            enabled,
-            gather,
-            order,
-            sums,
-            until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
-            h_max: phase.h_max,
-        })
+        until
     }
 
     fn condition_variable(
