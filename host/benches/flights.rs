@@ -1,0 +1,628 @@
+//! Flight benchmarks of the host: a plain bench binary (`harness = false`) timed with
+//! `std::time::Instant`, reporting medians over repeated runs and their spread.
+//!
+//! ```sh
+//! cargo build --release --workspace && cargo bench -p rts-host --bench flights
+//! ```
+//!
+//! For every NESC check-case in `flight-models/nesc` and the closed-form fixtures it measures,
+//! side by side in one run:
+//!
+//! - load and wire (not flying): `config::load` (parse), `Registry::load` of the plugin
+//!   libraries built by `cargo build --release --workspace` (open, ABI check, SHA-256 of the
+//!   file) and `run::prepare` (create the instances and wire), each a median;
+//! - the flight (`run::run` into a temporary folder, CSV and summary included), a median,
+//!   with the models called through the dynamic libraries and with the same model crates
+//!   linked statically into this binary (`LoadedLibrary::linked`), both through the same
+//!   host gather/scatter, so the ratio is the cost of the plugin call alone;
+//! - the cost of one evaluation of the model graph (`Evaluator::evaluate` repeated at the
+//!   initial point), dynamic and static;
+//! - the integrator work of every body: accepted and rejected steps, right-hand-side
+//!   evaluations, and all model-graph evaluations (including output rows and event location);
+//! - a tolerance sweep (rtol 1e-6 .. 1e-12) of one case: steps, rejections and evaluations
+//!   against the tolerance, with the absolute tolerances scaled with rtol and left alone.
+//!
+//! Ratios are medians of the ratios of runs made back to back (dynamic, then static), so slow
+//! drift of the machine cancels. `RTS_BENCH_REPEATS` (default 11) sets the repetitions (short
+//! flights are flown more often, until their dynamic runs add up to 0.3 s); a command-line word filters the cases by name (`cargo bench -p rts-host --bench flights --
+//! case02`).
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use rts_host::config::{self, LoadedFlightModel};
+use rts_host::engine::Evaluator;
+use rts_host::loader::{library_file_name, LoadedLibrary, PluginPath, Registry};
+use rts_host::run::{prepare, run, Prepared, RunSummary};
+use rts_host::wiring::Node;
+use rts_plugin_api::Library;
+use sha2::Digest;
+
+/// The flights benchmarked, relative to the workspace root.
+const CASES: &[&str] = &[
+    "flight-models/nesc/case01_dropped_sphere.json",
+    "flight-models/nesc/case01_dropped_sphere_quaternion.json",
+    "flight-models/nesc/case02_tumbling_brick.json",
+    "flight-models/nesc/case02_tumbling_brick_quaternion.json",
+    "flight-models/nesc/case03_tumbling_brick_damping.json",
+    "flight-models/nesc/case04_sphere_round_nonrotating.json",
+    "flight-models/nesc/case05_sphere_round_rotating.json",
+    "flight-models/nesc/case06_sphere_ellipsoidal.json",
+    "flight-models/nesc/case07_sphere_steady_wind.json",
+    "flight-models/nesc/case08_sphere_wind_shear.json",
+    "flight-models/nesc/case09_eastward_cannonball.json",
+    "flight-models/nesc/case10_northward_cannonball.json",
+    "tests/fixtures/tsiolkovsky.json",
+    "tests/fixtures/gimbal_pitch_over.json",
+    "tests/fixtures/eng_file_motor.json",
+];
+
+/// The case of the tolerance sweep.
+const SWEEP_CASE: &str = "flight-models/nesc/case02_tumbling_brick.json";
+
+/// Short flights are repeated until the dynamic runs add up to this many seconds...
+const MIN_FLIGHT_SECONDS: f64 = 0.3;
+
+/// ... or this many dynamic/static pairs were flown.
+const MAX_FLIGHT_PAIRS: usize = 101;
+
+/// Evaluations per timing of a single evaluation.
+const EVALS_PER_SAMPLE: u64 = 20_000;
+
+fn workspace_root() -> PathBuf {
+    let host = Path::new(env!("CARGO_MANIFEST_DIR"));
+    host.parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// `target/<profile>`: the parent of the folder of this executable (`target/<profile>/deps`),
+/// where `cargo build` puts the plugin libraries.
+fn plugin_dir() -> Result<PathBuf> {
+    let exe = std::env::current_exe().context("the bench executable has no path")?;
+    let mut dir = exe
+        .parent()
+        .context("the bench executable is in no folder")?
+        .to_path_buf();
+    if dir.file_name().is_some_and(|n| n == "deps") {
+        if let Some(p) = dir.parent() {
+            dir = p.to_path_buf();
+        }
+    }
+    let probe = dir.join(library_file_name("environment"));
+    if !probe.is_file() {
+        bail!(
+            "{} is missing: build the plugin libraries first (cargo build --release --workspace)",
+            probe.display()
+        );
+    }
+    Ok(dir)
+}
+
+/// The model crates linked into this binary, by the library name flight models give.
+fn linked_library(name: &str) -> Result<&'static Library> {
+    Ok(match name {
+        "environment" => &rts_environment::LIBRARY,
+        "mass" => &rts_mass::LIBRARY,
+        "aerodynamics" => &rts_aerodynamics::LIBRARY,
+        "dynamics" => &rts_dynamics::LIBRARY,
+        "auxiliary" => &rts_auxiliary::LIBRARY,
+        "propulsion" => &rts_propulsion::LIBRARY,
+        "control" => &rts_control::LIBRARY,
+        "testkit" => &rts_testkit::LIBRARY,
+        other => bail!("no statically linked library `{other}` in the bench"),
+    })
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Linking {
+    Dynamic,
+    Static,
+}
+
+struct Bench {
+    root: PathBuf,
+    plugins: PluginPath,
+    scratch: PathBuf,
+    repeats: usize,
+}
+
+impl Bench {
+    fn flight(&self, case: &str) -> Result<LoadedFlightModel> {
+        Ok(config::load(&self.root.join(case))?)
+    }
+
+    fn registry(&self, flight: &LoadedFlightModel, linking: Linking) -> Result<Registry> {
+        match linking {
+            Linking::Dynamic => {
+                let base = flight.path.parent().unwrap_or(Path::new("."));
+                Ok(Registry::load(&flight.model.plugins, &self.plugins, base)?)
+            }
+            Linking::Static => {
+                let mut reg = Registry::new();
+                for name in &flight.model.plugins {
+                    reg.push(LoadedLibrary::linked(linked_library(name)?));
+                }
+                Ok(reg)
+            }
+        }
+    }
+
+    fn prepared(&self, case: &str, linking: Linking) -> Result<Prepared> {
+        let flight = self.flight(case)?;
+        let registry = self.registry(&flight, linking)?;
+        Ok(prepare(flight, registry)?)
+    }
+
+    /// Seconds to parse, to load the libraries and to create and wire, one sample.
+    fn load_and_wire(&self, case: &str) -> Result<[f64; 3]> {
+        let t0 = Instant::now();
+        let flight = self.flight(case)?;
+        let t1 = Instant::now();
+        let registry = self.registry(&flight, Linking::Dynamic)?;
+        let t2 = Instant::now();
+        let prepared = prepare(flight, registry)?;
+        let t3 = Instant::now();
+        black_box(&prepared);
+        drop(prepared);
+        Ok([
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+            (t3 - t2).as_secs_f64(),
+        ])
+    }
+
+    /// Fly a prepared flight into the scratch folder: seconds and the summary.
+    fn fly(&self, prepared: Prepared, tag: &str) -> Result<(f64, RunSummary)> {
+        let out = self.scratch.join(tag);
+        let t0 = Instant::now();
+        let summary = run(prepared, &out)?;
+        let dt = t0.elapsed().as_secs_f64();
+        if let Some(b) = summary.bodies.iter().find(|b| b.status != "completed") {
+            bail!("{tag}: body {} {}", b.body, b.status);
+        }
+        Ok((dt, summary))
+    }
+
+    /// Nanoseconds per evaluation of the first body's model graph at its initial point, and the
+    /// number of model calls one evaluation makes.
+    fn evaluation_ns(&self, case: &str, linking: Linking) -> Result<(f64, usize)> {
+        let Prepared {
+            flight,
+            registry,
+            bodies,
+        } = self.prepared(case, linking)?;
+        let (body, _) = bodies.into_iter().next().context("no body")?;
+        let t = flight.model.start_time;
+        let calls = body.phases[0]
+            .order
+            .iter()
+            .filter(|n| matches!(n, Node::Call(..)))
+            .count();
+        let mut ev = Evaluator::new(body);
+        let n = ev.body.n_states;
+        let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
+        ev.states_from_store(&mut y);
+        ev.initialise(t, &mut y, &mut dydt)?;
+        let t0 = Instant::now();
+        for _ in 0..EVALS_PER_SAMPLE {
+            ev.evaluate(black_box(t), black_box(&y), &mut dydt)?;
+            black_box(&dydt);
+        }
+        let ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        drop(ev);
+        drop(registry);
+        Ok((ns, calls))
+    }
+}
+
+/// Median and interquartile range relative to the median (%).
+fn median_iqr(samples: &[f64]) -> (f64, f64) {
+    let mut v = samples.to_vec();
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let x = p * (v.len() - 1) as f64;
+        let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+        v[lo] + (v[hi] - v[lo]) * (x - lo as f64)
+    };
+    let m = q(0.5);
+    (
+        m,
+        if m > 0.0 {
+            100.0 * (q(0.75) - q(0.25)) / m
+        } else {
+            0.0
+        },
+    )
+}
+
+fn median(samples: &[f64]) -> f64 {
+    median_iqr(samples).0
+}
+
+fn short_name(case: &str) -> String {
+    Path::new(case)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| case.to_string())
+}
+
+/// Final states of two runs equal bit for bit.
+fn same_flight(a: &RunSummary, b: &RunSummary) -> bool {
+    a.bodies.len() == b.bodies.len()
+        && a.bodies.iter().zip(&b.bodies).all(|(x, y)| {
+            x.final_time.to_bits() == y.final_time.to_bits()
+                && x.stats == y.stats
+                && x.final_states.len() == y.final_states.len()
+                && x.final_states.iter().zip(&y.final_states).all(|(p, q)| {
+                    p.0 == q.0
+                        && p.1.len() == q.1.len()
+                        && p.1.iter().zip(q.1).all(|(u, v)| u.to_bits() == v.to_bits())
+                })
+        })
+}
+
+struct CaseResult {
+    name: String,
+    parse: (f64, f64),
+    libraries: (f64, f64),
+    wire: (f64, f64),
+    flight_dynamic: (f64, f64),
+    flight_static: (f64, f64),
+    flight_ratio: f64,
+    pairs: usize,
+    eval_dynamic: (f64, f64),
+    eval_static: (f64, f64),
+    eval_ratio: f64,
+    calls: usize,
+    call_ns: f64,
+    identical: bool,
+    summary: RunSummary,
+}
+
+fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
+    let name = short_name(case);
+    // Warm up: page the libraries in, fill the caches, check the flight completes.
+    b.load_and_wire(case)?;
+    b.fly(
+        b.prepared(case, Linking::Dynamic)?,
+        &format!("{name}-dynamic"),
+    )?;
+    b.fly(
+        b.prepared(case, Linking::Static)?,
+        &format!("{name}-static"),
+    )?;
+
+    let mut load = [Vec::new(), Vec::new(), Vec::new()];
+    for _ in 0..b.repeats {
+        for (v, s) in load.iter_mut().zip(b.load_and_wire(case)?) {
+            v.push(s);
+        }
+    }
+    let (mut fd, mut fs, mut fr) = (Vec::new(), Vec::new(), Vec::new());
+    let mut summaries = None;
+    while fd.len() < b.repeats
+        || (fd.iter().sum::<f64>() < MIN_FLIGHT_SECONDS && fd.len() < MAX_FLIGHT_PAIRS)
+    {
+        let (d, sd) = b.fly(
+            b.prepared(case, Linking::Dynamic)?,
+            &format!("{name}-dynamic"),
+        )?;
+        let (s, ss) = b.fly(
+            b.prepared(case, Linking::Static)?,
+            &format!("{name}-static"),
+        )?;
+        fd.push(d);
+        fs.push(s);
+        fr.push(d / s);
+        summaries = Some((sd, ss));
+    }
+    let (mut ed, mut es, mut er, mut ec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut calls = 0;
+    for _ in 0..b.repeats {
+        let (d, c) = b.evaluation_ns(case, Linking::Dynamic)?;
+        let (s, _) = b.evaluation_ns(case, Linking::Static)?;
+        calls = c;
+        ed.push(d);
+        es.push(s);
+        er.push(d / s);
+        ec.push((d - s) / c.max(1) as f64);
+    }
+    let (sd, ss) = summaries.context("no repetitions (RTS_BENCH_REPEATS=0)")?;
+    Ok(CaseResult {
+        name,
+        parse: median_iqr(&load[0]),
+        libraries: median_iqr(&load[1]),
+        wire: median_iqr(&load[2]),
+        flight_dynamic: median_iqr(&fd),
+        flight_static: median_iqr(&fs),
+        flight_ratio: median(&fr),
+        pairs: fd.len(),
+        eval_dynamic: median_iqr(&ed),
+        eval_static: median_iqr(&es),
+        eval_ratio: median(&er),
+        calls,
+        call_ns: median(&ec),
+        identical: same_flight(&sd, &ss),
+        summary: sd,
+    })
+}
+
+fn ms((m, iqr): (f64, f64)) -> String {
+    format!("{:8.3} ±{:4.1}%", m * 1e3, iqr / 2.0)
+}
+
+fn ns((m, iqr): (f64, f64)) -> String {
+    format!("{:7.1} ±{:4.1}%", m, iqr / 2.0)
+}
+
+fn print_results(results: &[CaseResult]) {
+    println!();
+    println!("Load and wire (dynamic libraries), ms: median ± half the interquartile range");
+    println!(
+        "{:<38} {:>15} {:>15} {:>15} {:>9}",
+        "case", "parse", "load libraries", "create+wire", "total"
+    );
+    for r in results {
+        println!(
+            "{:<38} {:>15} {:>15} {:>15} {:>9.3}",
+            r.name,
+            ms(r.parse),
+            ms(r.libraries),
+            ms(r.wire),
+            (r.parse.0 + r.libraries.0 + r.wire.0) * 1e3
+        );
+    }
+
+    println!();
+    println!(
+        "Flight (run into a temp dir, CSV and summary included) and one model-graph evaluation: \
+         dynamic libraries vs the same model crates linked statically, same host gather/scatter"
+    );
+    println!(
+        "(pairs: dynamic/static flights flown back to back, at least the repetitions, more for \
+         short flights until {MIN_FLIGHT_SECONDS} s of dynamic flight, at most \
+         {MAX_FLIGHT_PAIRS}; dyn/st: median ratio of back-to-back pairs; calls: model calls per evaluation; \
+         ns/call: (dynamic - static) evaluation time per call, the boundary cost of one call; \
+         same: the dynamic and static flights end in bitwise the same states)"
+    );
+    println!(
+        "{:<38} {:>5} {:>15} {:>15} {:>7} {:>14} {:>14} {:>7} {:>5} {:>7} {:>8}",
+        "case",
+        "pairs",
+        "flight dyn ms",
+        "flight stat ms",
+        "dyn/st",
+        "eval dyn ns",
+        "eval stat ns",
+        "dyn/st",
+        "calls",
+        "ns/call",
+        "same"
+    );
+    for r in results {
+        println!(
+            "{:<38} {:>5} {:>15} {:>15} {:>7.3} {:>14} {:>14} {:>7.3} {:>5} {:>7.1} {:>8}",
+            r.name,
+            r.pairs,
+            ms(r.flight_dynamic),
+            ms(r.flight_static),
+            r.flight_ratio,
+            ns(r.eval_dynamic),
+            ns(r.eval_static),
+            r.eval_ratio,
+            r.calls,
+            r.call_ns,
+            if r.identical { "bitwise" } else { "DIFFERS" }
+        );
+    }
+
+    println!();
+    println!(
+        "Integrator work per body (rhs = right-hand-side evaluations of the integrator; graph = \
+         every model-graph evaluation, also output rows and event location; ns/graph = dynamic \
+         flight time / graph evaluations; eval shr = one evaluation's cost / ns/graph, the share of \
+         the flight spent evaluating the models)"
+    );
+    println!(
+        "{:<38} {:>8} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10} {:>9}",
+        "case/body",
+        "steps",
+        "rejected",
+        "nonfin",
+        "rhs",
+        "graph",
+        "rhs/step",
+        "ns/graph",
+        "eval shr"
+    );
+    for r in results {
+        let total_graph: u64 = r.summary.bodies.iter().map(|b| b.evaluations).sum();
+        for body in &r.summary.bodies {
+            let s = body.stats;
+            let per_graph = r.flight_dynamic.0 * 1e9 / total_graph.max(1) as f64;
+            println!(
+                "{:<38} {:>8} {:>8} {:>8} {:>9} {:>9} {:>10.2} {:>10.1} {:>9.2}",
+                format!("{}/{}", r.name, body.body),
+                s.steps,
+                s.rejected,
+                s.non_finite,
+                s.evaluations,
+                body.evaluations,
+                s.evaluations as f64 / s.steps.max(1) as f64,
+                per_graph,
+                r.eval_dynamic.0 / per_graph,
+            );
+        }
+    }
+}
+
+/// Fly `case` at relative tolerances 1e-6 .. 1e-12, once with every absolute tolerance scaled
+/// by the same factor as rtol (as `rts run --convergence` does), once with rtol alone.
+fn tolerance_sweep(b: &Bench, case: &str) -> Result<()> {
+    println!();
+    println!(
+        "Tolerance sweep, {} (model: rtol {:e}); scaled = every atol scaled with rtol, \
+         rtol only = model atol kept; flight ms: dynamic, median ± half IQR",
+        short_name(case),
+        b.flight(case)?.model.integrator.rtol.unwrap_or(1e-6)
+    );
+    println!(
+        "{:>7} | {:>7} {:>8} {:>8} {:>8} {:>9} {:>15} | {:>7} {:>8} {:>8} {:>9}",
+        "rtol",
+        "steps",
+        "rejected",
+        "rhs",
+        "graph",
+        "rhs x/dec",
+        "flight ms",
+        "steps",
+        "rejected",
+        "rhs",
+        "rhs x/dec"
+    );
+    let mut previous: Option<(u64, u64)> = None;
+    for k in 6..=12 {
+        let rtol = 10f64.powi(-k);
+        let mut times = Vec::new();
+        let mut scaled = None;
+        for _ in 0..b.repeats.max(1) {
+            let p = with_tolerance(b.prepared(case, Linking::Dynamic)?, rtol, true);
+            let (t, s) = b.fly(p, "sweep")?;
+            times.push(t);
+            scaled = Some(s);
+        }
+        let scaled = scaled.context("no run")?;
+        let (_, loose) = b.fly(
+            with_tolerance(b.prepared(case, Linking::Dynamic)?, rtol, false),
+            "sweep",
+        )?;
+        let (s, g) = (scaled.bodies[0].stats, scaled.bodies[0].evaluations);
+        let l = loose.bodies[0].stats;
+        let growth = |prev: Option<u64>, now: u64| {
+            prev.map_or_else(String::new, |p| {
+                format!("{:.2}", now as f64 / p.max(1) as f64)
+            })
+        };
+        println!(
+            "{:>7.0e} | {:>7} {:>8} {:>8} {:>8} {:>9} {:>15} | {:>7} {:>8} {:>8} {:>9}",
+            rtol,
+            s.steps,
+            s.rejected,
+            s.evaluations,
+            g,
+            growth(previous.map(|p| p.0), s.evaluations),
+            ms(median_iqr(&times)),
+            l.steps,
+            l.rejected,
+            l.evaluations,
+            growth(previous.map(|p| p.1), l.evaluations),
+        );
+        previous = Some((s.evaluations, l.evaluations));
+    }
+    println!(
+        "(rhs x/dec: growth of the evaluations per decade of tolerance; a 5th-order method \
+              limited by its error test grows about 10^(1/5) = 1.58)"
+    );
+    Ok(())
+}
+
+fn with_tolerance(mut p: Prepared, rtol: f64, scale_atol: bool) -> Prepared {
+    let integrator = &mut p.flight.model.integrator;
+    let factor = rtol / integrator.rtol.unwrap_or(1e-6);
+    integrator.rtol = Some(rtol);
+    if scale_atol {
+        for v in integrator.atol.values_mut() {
+            *v *= factor;
+        }
+        for (body, _) in &mut p.bodies {
+            for a in &mut body.atol {
+                *a *= factor;
+            }
+        }
+    }
+    p
+}
+
+fn main() -> Result<()> {
+    let filter: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let repeats = match std::env::var("RTS_BENCH_REPEATS") {
+        Ok(v) => v
+            .parse::<usize>()
+            .with_context(|| format!("RTS_BENCH_REPEATS={v} is not a count"))?,
+        Err(_) => 11,
+    };
+    let dir = plugin_dir()?;
+    let scratch = std::env::temp_dir().join(format!("rts-bench-{}", std::process::id()));
+    let bench = Bench {
+        root: workspace_root(),
+        plugins: PluginPath {
+            dirs: vec![dir.clone()],
+        },
+        scratch: scratch.clone(),
+        repeats,
+    };
+    println!(
+        "rts flight benchmarks: plugin libraries from {}, {} repetitions per figure, \
+         {EVALS_PER_SAMPLE} evaluations per single-evaluation sample",
+        dir.display(),
+        repeats
+    );
+    // The first load of the libraries in this process (later loads find them mapped).
+    let cold = bench.load_and_wire(CASES[0])?;
+    println!(
+        "first (cold) load of {}: parse {:.3} ms, libraries {:.3} ms, create+wire {:.3} ms",
+        short_name(CASES[0]),
+        cold[0] * 1e3,
+        cold[1] * 1e3,
+        cold[2] * 1e3
+    );
+
+    // How much of loading a library is hashing its file for the provenance record.
+    let files: Vec<PathBuf> = bench
+        .flight(CASES[0])?
+        .model
+        .plugins
+        .iter()
+        .map(|n| dir.join(library_file_name(n)))
+        .collect();
+    let mut hashing = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        for f in &files {
+            let bytes = std::fs::read(f).with_context(|| format!("{}", f.display()))?;
+            black_box(sha2::Sha256::digest(&bytes));
+        }
+        hashing.push(t0.elapsed().as_secs_f64());
+    }
+    let bytes: u64 = files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    println!(
+        "reading and SHA-256 hashing the {} library files of {} ({:.1} MB): {} ms",
+        files.len(),
+        short_name(CASES[0]),
+        bytes as f64 / 1e6,
+        ms(median_iqr(&hashing)).trim()
+    );
+
+    let mut results = Vec::new();
+    for case in CASES {
+        if !filter.is_empty() && !filter.iter().any(|f| case.contains(f.as_str())) {
+            continue;
+        }
+        eprintln!("benchmarking {case}");
+        results.push(bench_case(&bench, case).with_context(|| format!("case {case}"))?);
+    }
+    print_results(&results);
+    if filter.is_empty() || filter.iter().any(|f| SWEEP_CASE.contains(f.as_str())) {
+        tolerance_sweep(&bench, SWEEP_CASE)?;
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(())
+}
