@@ -72,6 +72,33 @@ pub fn port_signature(
         .collect()
 }
 
+/// As [`port_signature`], borrowing from the declaration, for comparison with a literal table
+/// of `&str` tuples.
+pub fn port_table(instance: &dyn Instance) -> Vec<(&str, PortRole, u32, &str, &str, u32)> {
+    instance
+        .declaration()
+        .ports
+        .iter()
+        .map(|p| {
+            (
+                p.name.as_str(),
+                p.role,
+                p.size,
+                p.unit.as_str(),
+                p.frame.as_str(),
+                p.stage,
+            )
+        })
+        .collect()
+}
+
+/// Panic naming the first port that has no one-line doc.
+pub fn assert_documented(instance: &dyn Instance) {
+    for p in &instance.declaration().ports {
+        assert!(!p.doc.is_empty(), "port `{}` has no doc", p.name);
+    }
+}
+
 /// The shared folder holding `reference/`: `RTS_SHARED_DIR`, else `shared/` beside the first
 /// ancestor of `manifest_dir` (pass `env!("CARGO_MANIFEST_DIR")`) that has one. Panics naming
 /// where it looked when it is missing, so that a reference test never passes by skipping.

@@ -188,8 +188,8 @@ impl Model for AirData {
             v[1] - wind_body[1],
             v[2] - wind_body[2],
         ];
-        // Same expression as constant_coefficients, so that qbar and Mach are bit-for-bit
-        // unchanged when aerodynamics switches to reading them from here with no wind.
+        // The expression constant_coefficients used before it read air data, so that the
+        // NESC results stayed bit-for-bit the same in still air.
         let speed = (u * u + vy * vy + w * w).sqrt();
         if !speed.is_finite() {
             return Err(ModelError::domain(
@@ -335,22 +335,8 @@ mod tests {
     #[test]
     fn ports_follow_the_contract() {
         let inst = create(json!({})).unwrap();
-        let got: Vec<(&str, PortRole, u32, &str, &str, u32)> = inst
-            .declaration()
-            .ports
-            .iter()
-            .map(|p| {
-                assert!(!p.doc.is_empty());
-                (
-                    p.name.as_str(),
-                    p.role,
-                    p.size,
-                    p.unit.as_str(),
-                    p.frame.as_str(),
-                    p.stage,
-                )
-            })
-            .collect();
+        rts_plugin_api::testing::assert_documented(&inst);
+        let got = rts_plugin_api::testing::port_table(&inst);
         use PortRole::{Input as I, Output as O};
         assert_eq!(
             got,

@@ -355,22 +355,8 @@ mod tests {
     #[test]
     fn ports_follow_the_contract() {
         let inst = sphere();
-        let got: Vec<(&str, PortRole, u32, &str, &str, u32)> = inst
-            .declaration()
-            .ports
-            .iter()
-            .map(|p| {
-                assert!(!p.doc.is_empty());
-                (
-                    p.name.as_str(),
-                    p.role,
-                    p.size,
-                    p.unit.as_str(),
-                    p.frame.as_str(),
-                    p.stage,
-                )
-            })
-            .collect();
+        rts_plugin_api::testing::assert_documented(&inst);
+        let got = rts_plugin_api::testing::port_table(&inst);
         use PortRole::{Contribution as C, Input as I};
         assert_eq!(
             got,

@@ -1,5 +1,6 @@
-//! rts aerodynamics models: the kinds `constant_coefficients` ([`constant_coefficients`]) and
-//! `air_data` ([`air_data`]), exported as the library `aerodynamics`.
+//! rts aerodynamics models, exported as the library `aerodynamics`: [`air_data`],
+//! [`linear_axisymmetric`], [`coefficient_tables`], [`constant_coefficients`] and the test kind
+//! [`linear_drag`].
 
 pub mod air_data;
 pub mod coefficient_tables;

@@ -818,22 +818,8 @@ pub(crate) mod tests {
     #[test]
     fn ports_follow_the_contract() {
         let inst = linear(hand_params()).unwrap();
-        let got: Vec<_> = inst
-            .declaration()
-            .ports
-            .iter()
-            .map(|p| {
-                assert!(!p.doc.is_empty(), "{}", p.name);
-                (
-                    p.name.as_str(),
-                    p.role,
-                    p.size,
-                    p.unit.as_str(),
-                    p.frame.as_str(),
-                    p.stage,
-                )
-            })
-            .collect();
+        rts_plugin_api::testing::assert_documented(&inst);
+        let got = rts_plugin_api::testing::port_table(&inst);
         use PortRole::{Contribution as C, Input as I, Output as O};
         assert_eq!(
             got,

@@ -337,7 +337,7 @@ impl StandardOutputs {
             let speed_of_sound = d.input("speed_of_sound", "m/s", "speed of sound, m/s");
             let airspeed = d.input("airspeed", "m/s", "true airspeed, m/s");
             // declared per the port contract (so that a flight model in NESC mode always has
-            // an aerodynamics model writing the NESC `mach` column, aero.mach); not converted
+            // a model writing the NESC `mach` column, air.mach); not converted
             d.input("mach", "1", "Mach number, dimensionless (not converted)");
             let dynamic_pressure = d.input("dynamic_pressure", "Pa", "dynamic pressure, Pa");
             let aero_force_body = v3(

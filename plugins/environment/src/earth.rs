@@ -348,20 +348,7 @@ mod tests {
         for kind in ["wgs84_j2", "spherical_earth"] {
             let inst = create(kind, serde_json::json!({})).unwrap();
             let decl = inst.declaration();
-            let got: Vec<(&str, PortRole, u32, &str, &str, u32)> = decl
-                .ports
-                .iter()
-                .map(|p| {
-                    (
-                        p.name.as_str(),
-                        p.role,
-                        p.size,
-                        p.unit.as_str(),
-                        p.frame.as_str(),
-                        p.stage,
-                    )
-                })
-                .collect();
+            let got = rts_plugin_api::testing::port_table(&inst);
             use PortRole::{Input as I, Output as O};
             assert_eq!(
                 got,

@@ -248,21 +248,7 @@ mod tests {
     #[test]
     fn ports_follow_the_contract() {
         let inst = create(json!({"mass": 1.0, "inertia_diag": [1.0, 2.0, 3.0]})).unwrap();
-        let got: Vec<(&str, PortRole, u32, &str, &str, u32)> = inst
-            .declaration()
-            .ports
-            .iter()
-            .map(|p| {
-                (
-                    p.name.as_str(),
-                    p.role,
-                    p.size,
-                    p.unit.as_str(),
-                    p.frame.as_str(),
-                    p.stage,
-                )
-            })
-            .collect();
+        let got = rts_plugin_api::testing::port_table(&inst);
         use PortRole::Output as O;
         assert_eq!(
             got,

@@ -1,3 +1,3 @@
-//! The aerodynamics plugin library: exports the models of rts-aerodynamics
-//! (`constant_coefficients`).
+//! The aerodynamics plugin library: exports the model kinds of `rts-aerodynamics` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_aerodynamics::LIBRARY);

@@ -1,2 +1,3 @@
-//! The auxiliary plugin library: exports the models of rts-auxiliary (kind `standard_outputs`).
+//! The auxiliary plugin library: exports the model kinds of `rts-auxiliary` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_auxiliary::LIBRARY);

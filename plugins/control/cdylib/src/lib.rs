@@ -1,2 +1,3 @@
-//! The control plugin library: exports the models of rts-control (`pid_attitude`).
+//! The control plugin library: exports the model kinds of `rts-control` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_control::LIBRARY);

@@ -1,3 +1,3 @@
-//! The environment plugin library: exports the models of rts-environment (`wgs84_j2`,
-//! `spherical_earth`, `us76`).
+//! The environment plugin library: exports the model kinds of `rts-environment` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_environment::LIBRARY);

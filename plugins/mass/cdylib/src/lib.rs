@@ -1,2 +1,3 @@
-//! The mass plugin library: exports the models of rts-mass (`constant_mass`).
+//! The mass plugin library: exports the model kinds of `rts-mass` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_mass::LIBRARY);

@@ -1,3 +1,3 @@
-//! The propulsion plugin library: exports the models of rts-propulsion (`fixed_motor`,
-//! `spin_motors`, `force_moment_table`).
+//! The propulsion plugin library: exports the model kinds of `rts-propulsion` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_propulsion::LIBRARY);

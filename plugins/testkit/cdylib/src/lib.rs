@@ -1,3 +1,3 @@
-//! The testkit plugin library: exports the test models of rts-testkit (`exponential`,
-//! `constant`, `gain`, `panic_after`, `nan_after`, `domain_above`).
+//! The testkit plugin library: exports the model kinds of `rts-testkit` (listed with their ports
+//! and parameters by `rts plugins`).
 rts_plugin_api::export_library!(rts_testkit::LIBRARY);
