@@ -79,3 +79,63 @@ fn derivative_stages_give_the_same_flight_nesc_case_6() {
 fn derivative_stages_give_the_same_flight_vlm1() {
     same_flight("flight-models/vlm1/vlm1.json");
 }
+
+/// Graph evaluations the host made beyond the integrator's (initialisation, phase ends, event
+/// location, output rows, re-evaluations after `step_accepted`) with output rows only at the
+/// phase ends: an accepted step must cost none (the FSAL stage's evaluation is completed in
+/// place, and `step_accepted` is called only on the models that declare it: `component_mass`
+/// declares it as only observing, so no re-evaluation follows).
+fn host_evaluations_per_step(relative: &str) -> Vec<(String, u64, u64)> {
+    let file = workspace_root().join(relative);
+    let mut model: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    model["output"]["interval"] = 1e6.into();
+    let base = file.parent().unwrap().to_path_buf();
+    let dir = TempDir::new("host-evaluations");
+    for entry in std::fs::read_dir(&base).unwrap().flatten() {
+        let p = entry.path();
+        if p.is_file() && p.extension().is_some_and(|e| e != "json") {
+            std::fs::copy(&p, dir.path().join(entry.file_name())).unwrap();
+        }
+    }
+    let summary = fly(&model, dir.path());
+    summary["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            let total = b["evaluations"].as_u64().unwrap();
+            let integrator = b["stats"]["evaluations"].as_u64().unwrap();
+            let steps = b["stats"]["steps"].as_u64().unwrap();
+            (
+                b["body"].as_str().unwrap().to_string(),
+                total - integrator,
+                steps,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn accepted_steps_cost_no_extra_evaluation() {
+    for relative in [
+        "flight-models/nesc/case02_tumbling_brick.json",
+        "flight-models/vsb30/vsb30.json",
+    ] {
+        let bodies = host_evaluations_per_step(relative);
+        let mut checked = 0;
+        for (body, host, steps) in bodies {
+            // Per phase: initialisation (2), the phase-end row and event record (1-2), an
+            // event located on the dense output (~10 secant points): a few tens per body,
+            // far below one per step once a body takes hundreds of steps.
+            if steps < 200 {
+                continue;
+            }
+            checked += 1;
+            assert!(
+                host * 4 < steps,
+                "{relative}: body {body}: {host} host evaluations for {steps} steps"
+            );
+        }
+        assert!(checked > 0, "{relative}: no body with 200 steps");
+    }
+}

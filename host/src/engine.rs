@@ -2,7 +2,7 @@
 //! accumulators, check every value for finiteness. This is the inner loop of the simulation:
 //! it does not allocate.
 
-use rts_plugin_api::{Buffers, ErrorKind};
+use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
@@ -26,7 +26,8 @@ pub struct Evaluator {
     /// The store holds the complete result of the last evaluation (at the time, phase and
     /// states it records) and `last_dydt` its derivatives: nothing has changed it since.
     /// Cleared at the start of every evaluation and by every call that may change a model
-    /// (`step_accepted`, `on_event`, `discrete_update`); code writing `store` directly must
+    /// (`on_event`, `discrete_update`, a `step_accepted` declared to change outputs); code
+    /// writing `store` directly must
     /// call [`Evaluator::invalidate`].
     current: bool,
     /// That evaluation ran only the models the state derivatives need (an integrator stage):
@@ -314,14 +315,48 @@ impl Evaluator {
         }
     }
 
-    /// Call `step_accepted` on every enabled model at the store's current values.
-    pub fn step_accepted(&mut self, t: f64, dydt: &mut [f64]) -> Result<(), RunError> {
-        self.for_each_enabled(t, dydt, "step_accepted", |inst, b| inst.step_accepted(b.0))
+    /// Call `step_accepted` on every enabled model that declared it, at the store's current
+    /// values. Returns whether one of them may have changed its outputs (the store must then
+    /// be evaluated again before it is read); otherwise the store still holds the evaluation.
+    pub fn step_accepted(&mut self, t: f64, dydt: &mut [f64]) -> Result<bool, RunError> {
+        let plan = &self.body.phases[self.phase];
+        let mut called = false;
+        let mut changes = false;
+        for (l, &enabled) in self.body.layouts.iter().zip(&plan.enabled) {
+            match l.decl.step_accepted {
+                StepAccepted::Unused => {}
+                _ if !enabled => {}
+                StepAccepted::Observes => called = true,
+                StepAccepted::ChangesOutputs => {
+                    called = true;
+                    changes = true;
+                }
+            }
+        }
+        if !called {
+            return Ok(false);
+        }
+        let current = self.current;
+        self.for_each_enabled(
+            t,
+            dydt,
+            "step_accepted",
+            |d| d.step_accepted != StepAccepted::Unused,
+            |inst, b| inst.step_accepted(b.0),
+        )?;
+        self.current = current && !changes;
+        Ok(changes)
     }
 
     /// Call `on_event` on every enabled model.
     pub fn on_event(&mut self, t: f64, event: &str, dydt: &mut [f64]) -> Result<(), RunError> {
-        self.for_each_enabled(t, dydt, "on_event", |inst, b| inst.on_event(event, b.0))
+        self.for_each_enabled(
+            t,
+            dydt,
+            "on_event",
+            |_| true,
+            |inst, b| inst.on_event(event, b.0),
+        )
     }
 
     /// Call `discrete_update` on the instances in `due` (enabled ones only).
@@ -331,13 +366,19 @@ impl Evaluator {
         due: &[usize],
         dydt: &mut [f64],
     ) -> Result<(), RunError> {
-        self.for_each_enabled(t, dydt, "discrete_update", |inst, b| {
-            if due.contains(&b.1) {
-                inst.discrete_update(b.0)
-            } else {
-                Ok(())
-            }
-        })
+        self.for_each_enabled(
+            t,
+            dydt,
+            "discrete_update",
+            |_| true,
+            |inst, b| {
+                if due.contains(&b.1) {
+                    inst.discrete_update(b.0)
+                } else {
+                    Ok(())
+                }
+            },
+        )
     }
 
     fn for_each_enabled(
@@ -345,6 +386,7 @@ impl Evaluator {
         t: f64,
         dydt: &mut [f64],
         call: &'static str,
+        select: fn(&Declaration) -> bool,
         mut f: impl FnMut(
             &mut Box<dyn rts_plugin_api::instance::Instance>,
             (Buffers<'_>, usize),
@@ -353,10 +395,10 @@ impl Evaluator {
         self.current = false;
         let plan = &self.body.phases[self.phase];
         for i in 0..self.body.layouts.len() {
-            if !plan.enabled[i] {
+            let l = &self.body.layouts[i];
+            if !plan.enabled[i] || !select(&l.decl) {
                 continue;
             }
-            let l = &self.body.layouts[i];
             let buf = &mut self.inputs[i];
             gather(buf, &self.store, &plan.gather[i]);
             let (states, outputs) =

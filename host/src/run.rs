@@ -1068,8 +1068,9 @@ fn fly(
                 // Locating left the store at a point inside the step.
                 ev.evaluate_cached(t_new, y, dydt)?;
             }
-            ev.step_accepted(t_new, dydt)?;
-            ev.evaluate(t_new, y, dydt)?;
+            if ev.step_accepted(t_new, dydt)? {
+                ev.evaluate(t_new, y, dydt)?;
+            }
             progress.extrema.update(&ev.store);
             // A row at a sample time shows the values after that sample's update.
             let sample_now = Progress::same_time(t_new, clock.next_tick(ev));

@@ -46,6 +46,23 @@ pub enum Direction {
     Either,
 }
 
+/// What a model's `step_accepted` does, declared with [`Declarer::step_accepted`]: the host
+/// calls it only on models that declare it, and evaluates the graph again after it only when
+/// it may change what the model computes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepAccepted {
+    /// Not called (the default).
+    #[default]
+    Unused,
+    /// Called; it only checks, logs or caches, and the model's outputs at the accepted state
+    /// are the same after it.
+    Observes,
+    /// Called; it may change the model's outputs (a latch, a hysteresis flag), so the host
+    /// evaluates the graph again at the accepted state before the output row.
+    ChangesOutputs,
+}
+
 /// One declared port.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PortDecl {
@@ -83,6 +100,9 @@ pub struct Declaration {
     /// Sample period of the model's `discrete_update`, in s (none: not a discrete model).
     #[serde(default)]
     pub sample_period: Option<f64>,
+    /// Whether and how the host calls the model's `step_accepted`.
+    #[serde(default)]
+    pub step_accepted: StepAccepted,
 }
 
 impl Declaration {
@@ -212,6 +232,12 @@ impl Declarer {
             )));
         }
         self.decl.sample_period = Some(period);
+    }
+
+    /// Have the host call `step_accepted` after every accepted integration step, saying
+    /// whether it may change the model's outputs (without this call it is never called).
+    pub fn step_accepted(&mut self, effect: StepAccepted) {
+        self.decl.step_accepted = effect;
     }
 
     /// Record a declaration error; `finish` returns the first one.

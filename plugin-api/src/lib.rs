@@ -16,7 +16,9 @@ mod panic_hook;
 pub mod params;
 pub mod testing;
 
-pub use decl::{Declaration, Declarer, Direction, Input, Output, PortDecl, PortRole, State};
+pub use decl::{
+    Declaration, Declarer, Direction, Input, Output, PortDecl, PortRole, State, StepAccepted,
+};
 pub use error::{ErrorKind, ModelError};
 pub use io::{Buffers, Io, IoMut};
 pub use model::{CreateContext, KindInfo, Library, LogLevel, LogSink, Logger, Model, ParamDoc};

@@ -32,7 +32,9 @@ pub trait Model: Send + 'static {
     }
 
     /// After each accepted integration step, at the accepted state (counters, hysteresis
-    /// flags, logging; never a continuous state).
+    /// flags, logging; never a continuous state). Called only on a model that declared it
+    /// with [`Declarer::step_accepted`](crate::Declarer::step_accepted), which also says
+    /// whether it may change the model's outputs.
     fn step_accepted(&mut self, _io: &Io<'_>) -> Result<(), ModelError> {
         Ok(())
     }

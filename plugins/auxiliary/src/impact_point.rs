@@ -52,6 +52,7 @@ use nalgebra::Vector3;
 use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
+    StepAccepted,
 };
 use serde::Deserialize;
 
@@ -102,6 +103,7 @@ impl LaunchRange {
     /// Constructor of the kind: parse the parameters, declare the ports.
     pub fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p: LaunchRangeParams = ctx.params()?;
+        d.step_accepted(StepAccepted::Observes);
         if !(p.launch_latitude_deg.is_finite() && p.launch_latitude_deg.abs() <= 90.0) {
             return Err(ModelError::parameter(format!(
                 "launch_latitude_deg must be in [-90, 90] deg, got {}",

@@ -64,6 +64,7 @@
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc,
+    StepAccepted,
 };
 use serde_json::Value;
 
@@ -463,6 +464,7 @@ fn parse(e: &Entry<'_>) -> Result<Parsed, ModelError> {
 impl ComponentMass {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "component_mass", &PARAMS[..1])?;
+        d.step_accepted(StepAccepted::Observes);
         let list: Vec<Value> = p.required("components")?;
         if list.is_empty() {
             return Err(ModelError::parameter(

@@ -63,7 +63,7 @@
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Logger, Model, ModelError, Output,
-    ParamDoc,
+    ParamDoc, StepAccepted,
 };
 use serde_json::Value;
 
@@ -504,6 +504,7 @@ pub struct TabulatedMass {
 impl TabulatedMass {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "tabulated_mass", &PARAMS[..1])?;
+        d.step_accepted(StepAccepted::Observes);
         let list: Vec<Value> = p.required("stages")?;
         if list.is_empty() {
             return Err(ModelError::parameter(

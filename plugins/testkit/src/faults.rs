@@ -11,6 +11,7 @@
 
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc, State,
+    StepAccepted,
 };
 use serde::Deserialize;
 
@@ -141,6 +142,9 @@ impl NanAfter {
         check_finite("time", p.time)?;
         check_finite("value", p.value)?;
         check_port_name("name", &p.name)?;
+        if p.latch {
+            d.step_accepted(StepAccepted::ChangesOutputs);
+        }
         let out = d
             .port(
                 &p.name,
