@@ -87,7 +87,7 @@ fn evaluations_and_integrator_steps_after_the_first_do_not_allocate() {
             },
         )
         .unwrap();
-        let mut sys = EngineSystem { evaluator: &mut ev };
+        let mut sys = EngineSystem::new(&mut ev);
         stepper.start(&mut sys, t0, &y).unwrap();
         // 10 s of flight, inside every model's domain (a non-finite trial point would
         // report an error message).
@@ -115,6 +115,9 @@ fn evaluations_and_integrator_steps_after_the_first_do_not_allocate() {
 
 #[test]
 fn a_flight_allocates_nothing_per_step() {
+    // One flight first: per-process caches (the CPU model of the provenance record) fill
+    // once, at the first flight, and would count against the first tolerance.
+    run_in_memory(prepared(CASES[0]));
     for case in CASES {
         let mut counts = Vec::new();
         for (divide, h_divide) in [(1.0, 1.0), (10.0, 2.0), (100.0, 4.0)] {

@@ -340,7 +340,7 @@ def linear_aero(tables, power):
 EARTH = {"semi_major_axis": 6378137.0, "flattening": 1.0 / 298.257223563, "gm": 3.986004418e14,
          "j2": 1.082629821e-3, "rotation_rate": 7.292115e-5}
 PLUGINS = ["environment", "mass", "aerodynamics", "propulsion", "dynamics", "auxiliary"]
-RTOL = 1e-7  # the loosest decade at which `rts run --convergence` (tolerances / 10) moves the apogee by < 1 m (0.21 m) and every impact point by < 10 m (3.8 m, the yo-yos)
+RTOL = 1e-5  # the loosest decade at which `rts run --convergence` (tolerances / 10) moves the apogee by < 1 m (0.31 m) and every impact point by < 10 m (2.4 m, the yo-yos): the integrator ends its steps at the thrust-curve corners (breakpoints)
 H_MAX = 2.0
 
 

@@ -27,7 +27,9 @@
 //!   heap allocations per model-graph evaluation after the first, and per accepted step of a
 //!   whole flight (the flight flown at the model's tolerances and at tolerances ten times
 //!   tighter, in memory: the difference in allocations over the difference in steps);
-//! - the flight in memory (`run::run_in_memory`: from t = 0 to the last row, no files).
+//! - the flight in memory (`run::run_in_memory_deferred`: from t = 0 to the last row and the
+//!   summary, no files; freeing the wired bodies and unloading the libraries afterwards, the
+//!   counterpart of loading and wiring, is not timed).
 //!
 //! - a per-model breakdown of one evaluation (VSB-30's stack, upper and payload, NESC case 6):
 //!   every model call of the phase's order timed alone, statically linked
@@ -50,7 +52,7 @@ use anyhow::{bail, Context, Result};
 use rts_host::config::{self, LoadedFlightModel};
 use rts_host::engine::Evaluator;
 use rts_host::loader::{library_file_name, LoadedLibrary, PluginPath, Registry};
-use rts_host::run::{prepare, run, run_in_memory, Prepared, RunSummary};
+use rts_host::run::{prepare, run, run_in_memory, run_in_memory_deferred, Prepared, RunSummary};
 use rts_host::wiring::Node;
 use rts_plugin_api::Library;
 use sha2::Digest;
@@ -209,10 +211,12 @@ impl Bench {
         Ok((dt, summary))
     }
 
-    /// Nanoseconds per evaluation of the first body's model graph at its initial point, the
-    /// number of model calls one evaluation makes, and the heap allocations per evaluation
-    /// after the first (of this binary: those of the models on the static build only).
-    fn evaluation_ns(&self, case: &str, linking: Linking) -> Result<(f64, usize, f64)> {
+    /// One evaluation of the first body's model graph at its initial point: ns per full
+    /// evaluation (every model of the phase, as at an output row), ns per derivative evaluation
+    /// (only the models the state derivatives need: what the integrator calls at each stage),
+    /// the model calls of each, and the heap allocations per evaluation after the first (of
+    /// this binary: those of the models on the static build only).
+    fn evaluation_ns(&self, case: &str, linking: Linking) -> Result<EvalCost> {
         let Prepared {
             flight,
             registry,
@@ -220,10 +224,14 @@ impl Bench {
         } = self.prepared(case, linking)?;
         let (body, _) = bodies.into_iter().next().context("no body")?;
         let t = flight.model.start_time;
-        let calls = body.phases[0]
+        let plan = &body.phases[0];
+        let is_call = |n: &Node| matches!(n, Node::Call(..));
+        let calls = plan.order.iter().filter(|n| is_call(n)).count();
+        let derivative_calls = plan
             .order
             .iter()
-            .filter(|n| matches!(n, Node::Call(..)))
+            .zip(&plan.for_derivatives)
+            .filter(|(n, &d)| d && is_call(n))
             .count();
         let mut ev = Evaluator::new(body);
         let n = ev.body.n_states;
@@ -231,25 +239,40 @@ impl Bench {
         ev.states_from_store(&mut y);
         ev.initialise(t, &mut y, &mut dydt)?;
         ev.evaluate(t, &y, &mut dydt)?;
+        ev.evaluate_derivatives(t, &y, &mut dydt)?;
         let a0 = allocations();
         let t0 = Instant::now();
         for _ in 0..EVALS_PER_SAMPLE {
             ev.evaluate(black_box(t), black_box(&y), &mut dydt)?;
             black_box(&dydt);
         }
-        let ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
-        let allocs = (allocations() - a0) as f64 / EVALS_PER_SAMPLE as f64;
+        let full_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        let t0 = Instant::now();
+        for _ in 0..EVALS_PER_SAMPLE {
+            ev.evaluate_derivatives(black_box(t), black_box(&y), &mut dydt)?;
+            black_box(&dydt);
+        }
+        let derivative_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        let allocs = (allocations() - a0) as f64 / (2 * EVALS_PER_SAMPLE) as f64;
         drop(ev);
         drop(registry);
-        Ok((ns, calls, allocs))
+        Ok(EvalCost {
+            full_ns,
+            derivative_ns,
+            calls,
+            derivative_calls,
+            allocs,
+        })
     }
 
-    /// Seconds to fly in memory (no CSV, no summary file): from t = 0 to the last row.
+    /// Seconds to fly in memory (no CSV, no summary file): from t = 0 to the last row and the
+    /// summary (the teardown of the wired bodies and libraries afterwards not timed).
     fn fly_in_memory(&self, case: &str, linking: Linking) -> Result<f64> {
         let prepared = self.prepared(case, linking)?;
         let t0 = Instant::now();
-        let summary = run_in_memory(prepared);
+        let (summary, teardown) = run_in_memory_deferred(prepared);
         let dt = t0.elapsed().as_secs_f64();
+        drop(teardown);
         if let Some(b) = summary.bodies.iter().find(|b| b.status != "completed") {
             bail!("{case}: body {} {}", b.body, b.status);
         }
@@ -310,6 +333,8 @@ struct CallTime {
     instance: String,
     kind: String,
     stage: u32,
+    /// Called at the integrator's stages (the state derivatives need it).
+    derivative: bool,
     /// Median ns per call.
     ns: f64,
 }
@@ -384,7 +409,7 @@ impl Bench {
                 }
                 let plan = &ev.body.phases[phase];
                 let mut calls = Vec::new();
-                for node in &plan.order {
+                for (node, &derivative) in plan.order.iter().zip(&plan.for_derivatives) {
                     let Node::Call(i, stage) = *node else {
                         continue;
                     };
@@ -417,6 +442,7 @@ impl Bench {
                         instance: l.name.clone(),
                         kind: l.kind.clone(),
                         stage,
+                        derivative,
                         ns: median(&samples),
                     });
                 }
@@ -465,10 +491,16 @@ fn print_breakdowns(b: &Bench, filter: &[String]) -> Result<()> {
             if let Some(e) = &r.failed {
                 println!("    (the evaluation stops early here: {e})");
             }
+            let derivative_sum: f64 = r.calls.iter().filter(|c| c.derivative).map(|c| c.ns).sum();
+            println!("    calls at the integrator's stages (*): sum {derivative_sum:.1} ns");
             for c in &r.calls {
                 println!(
-                    "    {:<14} {:<24} stage {} {:>8.1} ns",
-                    c.instance, c.kind, c.stage, c.ns
+                    "  {} {:<14} {:<24} stage {} {:>8.1} ns",
+                    if c.derivative { "*" } else { " " },
+                    c.instance,
+                    c.kind,
+                    c.stage,
+                    c.ns
                 );
             }
         }
@@ -534,6 +566,10 @@ struct CaseResult {
     eval_dynamic: (f64, f64),
     eval_static: (f64, f64),
     eval_ratio: f64,
+    deriv_dynamic: (f64, f64),
+    deriv_static: (f64, f64),
+    deriv_ratio: f64,
+    derivative_calls: usize,
     calls: usize,
     call_ns: f64,
     identical: bool,
@@ -541,6 +577,15 @@ struct CaseResult {
     in_memory: (f64, f64),
     allocs_per_eval: f64,
     allocs_per_step: (f64, [(u64, u64); 2]),
+}
+
+/// The cost of one model-graph evaluation (see [`Bench::evaluation_ns`]).
+struct EvalCost {
+    full_ns: f64,
+    derivative_ns: f64,
+    calls: usize,
+    derivative_calls: usize,
+    allocs: f64,
 }
 
 fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
@@ -587,17 +632,22 @@ fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
         mem.push(b.fly_in_memory(case, Linking::Dynamic)?);
     }
     let (mut ed, mut es, mut er, mut ec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut calls = 0;
+    let (mut dd, mut ds, mut dr) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut calls, mut derivative_calls) = (0, 0);
     let mut allocs_per_eval: f64 = 0.0;
     for _ in 0..b.repeats {
-        let (d, c, _) = b.evaluation_ns(case, Linking::Dynamic)?;
-        let (s, _, a) = b.evaluation_ns(case, Linking::Static)?;
-        allocs_per_eval = allocs_per_eval.max(a);
-        calls = c;
-        ed.push(d);
-        es.push(s);
-        er.push(d / s);
-        ec.push((d - s) / c.max(1) as f64);
+        let d = b.evaluation_ns(case, Linking::Dynamic)?;
+        let s = b.evaluation_ns(case, Linking::Static)?;
+        allocs_per_eval = allocs_per_eval.max(s.allocs);
+        calls = d.calls;
+        derivative_calls = d.derivative_calls;
+        ed.push(d.full_ns);
+        es.push(s.full_ns);
+        er.push(d.full_ns / s.full_ns);
+        ec.push((d.full_ns - s.full_ns) / d.calls.max(1) as f64);
+        dd.push(d.derivative_ns);
+        ds.push(s.derivative_ns);
+        dr.push(d.derivative_ns / s.derivative_ns);
     }
     let (sd, ss) = summaries.context("no repetitions (RTS_BENCH_REPEATS=0)")?;
     Ok(CaseResult {
@@ -613,6 +663,10 @@ fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
         eval_static: median_iqr(&es),
         eval_ratio: median(&er),
         calls,
+        deriv_dynamic: median_iqr(&dd),
+        deriv_static: median_iqr(&ds),
+        deriv_ratio: median(&dr),
+        derivative_calls,
         call_ns: median(&ec),
         identical: same_flight(&sd, &ss),
         summary: sd,
@@ -693,8 +747,28 @@ fn print_results(results: &[CaseResult]) {
 
     println!();
     println!(
-        "Flight in memory (run::run_in_memory, dynamic libraries: t = 0 to the last row, no \
-         files) and heap allocations on the statically linked build (a counting global \
+        "One derivative evaluation (only the models the state derivatives need, as at each \
+         integrator stage), same point: dynamic vs static"
+    );
+    println!(
+        "{:<38} {:>14} {:>14} {:>7} {:>5}",
+        "case", "deriv dyn ns", "deriv stat ns", "dyn/st", "calls"
+    );
+    for r in results {
+        println!(
+            "{:<38} {:>14} {:>14} {:>7.3} {:>5}",
+            r.name,
+            ns(r.deriv_dynamic),
+            ns(r.deriv_static),
+            r.deriv_ratio,
+            r.derivative_calls
+        );
+    }
+
+    println!();
+    println!(
+        "Flight in memory (run::run_in_memory_deferred, dynamic libraries: t = 0 to the last row \
+         and the summary, no files, teardown not timed) and heap allocations on the statically linked build (a counting global \
          allocator): per evaluation after the first, and per accepted step of the whole flight \
          ((allocations at tolerances / 10 - allocations at the model's tolerances) / (steps \
          at tolerances / 10 - steps at the model's))"
@@ -851,8 +925,8 @@ fn with_tolerance(mut p: Prepared, rtol: f64, scale_atol: bool) -> Prepared {
 /// `RTS_BENCH_TIME_MODEL=<flight model>`: fly it in memory with the dynamic libraries
 /// (`RTS_BENCH_RTOL`: at that relative tolerance, every absolute tolerance scaled with it;
 /// `RTS_BENCH_INTERVAL`: with that output interval), `repeats` times, and print one JSON line:
-/// the median and all flight times (s, from t = 0 to the last row, loading and wiring
-/// excluded), load-and-wire time, integrator work, and the final states and extrema of every
+/// the median and all flight times (s, from t = 0 to the last row and the summary, loading
+/// and wiring and the teardown after excluded), load-and-wire time, integrator work, and the final states and extrema of every
 /// body (`validation/rocketpy/timing.py` reads it).
 fn time_model(dir: &Path, model: &str, repeats: usize) -> Result<()> {
     let bench = Bench {
@@ -886,14 +960,34 @@ fn time_model(dir: &Path, model: &str, repeats: usize) -> Result<()> {
         }
         Ok((p, load))
     };
+    if std::env::var_os("RTS_BENCH_PROFILE_BATCH").is_some() {
+        // For a profiler: load and wire every flight first, then fly them back to back.
+        let batch: Vec<Prepared> = (0..repeats.max(1))
+            .map(|_| prepared().map(|(p, _)| p))
+            .collect::<Result<_>>()?;
+        eprintln!("{model}: prepared {} flights", repeats.max(1));
+        let t0 = Instant::now();
+        for p in batch {
+            let (summary, teardown) = run_in_memory_deferred(p);
+            black_box(summary);
+            drop(teardown);
+        }
+        eprintln!(
+            "{model}: {} flights in {:.3} s",
+            repeats.max(1),
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let mut times = Vec::new();
     let mut loads = Vec::new();
     let mut last = None;
     for _ in 0..repeats.max(1) + 1 {
         let (p, load) = prepared()?;
         let t0 = Instant::now();
-        let summary = run_in_memory(p);
+        let (summary, teardown) = run_in_memory_deferred(p);
         times.push(t0.elapsed().as_secs_f64());
+        drop(teardown);
         loads.push(load);
         if let Some(b) = summary.bodies.iter().find(|b| b.status != "completed") {
             bail!("{model}: body {} {}: {:?}", b.body, b.status, b.error);
@@ -951,8 +1045,12 @@ fn main() -> Result<()> {
             repeats,
         };
         for _ in 0..repeats {
-            let (ns, calls, _) = bench.evaluation_ns(&case, Linking::Dynamic)?;
-            println!("{case}: {ns:.1} ns per evaluation, {calls} calls");
+            let c = bench.evaluation_ns(&case, Linking::Dynamic)?;
+            println!(
+                "{case}: {:.1} ns per evaluation ({} calls), {:.1} ns per derivative \
+                 evaluation ({} calls)",
+                c.full_ns, c.calls, c.derivative_ns, c.derivative_calls
+            );
         }
         return Ok(());
     }

@@ -17,8 +17,6 @@ pub struct Evaluator {
     inputs: Vec<Vec<f64>>,
     /// Index of the current phase.
     pub phase: usize,
-    /// Store index -> human-readable element name (`motion.velocity_rel_body[2]`).
-    pub slot_names: Vec<String>,
     /// Number of evaluations so far (reused ones, see [`Evaluator::evaluate_cached`], not
     /// counted).
     pub evaluations: u64,
@@ -43,16 +41,6 @@ impl Evaluator {
     /// Prepare `body` for evaluation.
     pub fn new(body: Body) -> Self {
         let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
-        let mut slot_names = vec![String::new(); body.store_len];
-        for v in &body.variables {
-            for k in 0..v.size {
-                slot_names[v.slot + k] = if v.size == 1 {
-                    v.name.clone()
-                } else {
-                    format!("{}[{k}]", v.name)
-                };
-            }
-        }
         let n = body.layouts.len();
         let n_states = body.n_states;
         Evaluator {
@@ -60,13 +48,27 @@ impl Evaluator {
             body,
             inputs,
             phase: 0,
-            slot_names,
             evaluations: 0,
             initialised: vec![false; n],
             current: false,
             partial: false,
             current_phase: 0,
             last_dydt: vec![0.0; n_states],
+        }
+    }
+
+    /// The human-readable name of store element `slot` (`motion.velocity_rel_body[2]`), for
+    /// messages.
+    pub fn slot_name(&self, slot: usize) -> String {
+        match self
+            .body
+            .variables
+            .iter()
+            .find(|v| slot >= v.slot && slot < v.slot + v.size)
+        {
+            Some(v) if v.size == 1 => v.name.clone(),
+            Some(v) => format!("{}[{}]", v.name, slot - v.slot),
+            None => format!("store element {slot}"),
         }
     }
 
@@ -155,7 +157,7 @@ impl Evaluator {
     pub fn state_name(&self, k: usize) -> String {
         for l in &self.body.layouts {
             if k >= l.y_offset && k < l.y_offset + l.n_states {
-                return self.slot_names[l.state_slot + (k - l.y_offset)].clone();
+                return self.slot_name(l.state_slot + (k - l.y_offset));
             }
         }
         format!("state {k}")
@@ -284,20 +286,23 @@ impl Evaluator {
             if !plan.enabled[i] || !checked {
                 continue;
             }
-            let outputs = l.output_slot..l.output_slot + l.n_outputs;
             let derivatives = l.y_offset..l.y_offset + l.n_states;
-            if all_finite(&self.store[outputs.clone()]) && all_finite(&dydt[derivatives]) {
+            if l.finite_outputs
+                .iter()
+                .all(|r| all_finite(&self.store[r.clone()]))
+                && all_finite(&dydt[derivatives])
+            {
                 continue;
             }
-            for s in outputs {
+            for s in l.finite_outputs.iter().flat_map(|r| r.clone()) {
                 if !self.store[s].is_finite() {
-                    return Err(self.non_finite(&self.slot_names[s], self.store[s], t, ""));
+                    return Err(self.non_finite(&self.slot_name(s), self.store[s], t, ""));
                 }
             }
             for k in 0..l.n_states {
                 let d = dydt[l.y_offset + k];
                 if !d.is_finite() {
-                    let name = &self.slot_names[l.state_slot + k];
+                    let name = &self.slot_name(l.state_slot + k);
                     return Err(self.non_finite(name, d, t, " (its time derivative)"));
                 }
             }
@@ -313,6 +318,29 @@ impl Evaluator {
             time: t,
             context: context.to_string(),
         }
+    }
+
+    /// The earliest breakpoint after `t` (s) that the enabled models declare, read from the
+    /// store (`+inf` when none): the store must hold the evaluation at `t`. A NaN breakpoint is
+    /// an error naming the port.
+    pub fn next_breakpoint(&self, t: f64) -> Result<f64, RunError> {
+        let plan = &self.body.phases[self.phase];
+        let mut next = f64::INFINITY;
+        for (l, &enabled) in self.body.layouts.iter().zip(&plan.enabled) {
+            if !enabled {
+                continue;
+            }
+            for &slot in &l.breakpoint_slots {
+                let b = self.store[slot];
+                if b.is_nan() {
+                    return Err(self.non_finite(&self.slot_name(slot), b, t, ""));
+                }
+                if b > t && b < next {
+                    next = b;
+                }
+            }
+        }
+        Ok(next)
     }
 
     /// Call `step_accepted` on every enabled model that declared it, at the store's current
@@ -451,6 +479,23 @@ fn all_finite(values: &[f64]) -> bool {
     bad == 0
 }
 
+#[cfg(test)]
+mod tests {
+    use super::just_before;
+
+    #[test]
+    fn just_before_is_the_next_float_down() {
+        for t in [0.3, 1.0, 1e6, -2.5, 5e-324, -5e-324] {
+            let b = just_before(t);
+            assert!(b < t, "{b} !< {t}");
+            // nothing between them: the midpoint rounds to one of the two
+            let m = b + (t - b) / 2.0;
+            assert!(m == b || m == t, "{t}");
+        }
+        assert!(just_before(0.0) < 0.0);
+    }
+}
+
 /// Which nodes of a phase's order an evaluation runs.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Pass {
@@ -468,12 +513,42 @@ enum Pass {
 pub struct System<'a> {
     /// The evaluator.
     pub evaluator: &'a mut Evaluator,
+    /// A breakpoint the step ends on (s; `+inf` when none): the stages at it are evaluated
+    /// at the float just before it, so that they see the models' values on the left of a
+    /// jump (the models interpolate right-continuously); the step after it restarts there.
+    pub breakpoint: f64,
+}
+
+impl<'a> System<'a> {
+    /// The integrator's view of `evaluator`, with no breakpoint ahead.
+    pub fn new(evaluator: &'a mut Evaluator) -> Self {
+        System {
+            evaluator,
+            breakpoint: f64::INFINITY,
+        }
+    }
+}
+
+/// The largest float below `t` (finite `t`).
+pub fn just_before(t: f64) -> f64 {
+    if t > 0.0 {
+        f64::from_bits(t.to_bits() - 1)
+    } else if t < 0.0 {
+        f64::from_bits(t.to_bits() + 1)
+    } else {
+        -f64::from_bits(1)
+    }
 }
 
 impl OdeSystem for System<'_> {
     type Error = RunError;
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError<RunError>> {
+        let t = if t >= self.breakpoint {
+            just_before(self.breakpoint)
+        } else {
+            t
+        };
         self.evaluator
             .evaluate_derivatives(t, y, dydt)
             .map_err(|e| match &e {

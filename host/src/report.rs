@@ -55,7 +55,10 @@ pub fn validation(p: &Prepared) -> String {
                     .iter()
                     .filter(|p| matches!(
                         p.role,
-                        PortRole::Output | PortRole::Contribution | PortRole::Event
+                        PortRole::Output
+                            | PortRole::Contribution
+                            | PortRole::Event
+                            | PortRole::Breakpoint
                     ))
                     .count(),
                 l.decl

@@ -298,16 +298,21 @@ pub fn provenance(p: &Prepared) -> serde_json::Value {
     })
 }
 
+/// The CPU model name (read once per process).
 fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|v| v.trim().to_string())
-        })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+    static CPU: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    CPU.get_or_init(|| {
+        std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|v| v.trim().to_string())
+            })
+            .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+    })
+    .clone()
 }
 
 /// Run every body and write `<body>.csv` and `summary.json` into `out_dir`. A failed body
@@ -317,7 +322,8 @@ pub fn run(prepared: Prepared, out_dir: &Path) -> Result<RunSummary, HostError> 
         path: out_dir.to_path_buf(),
         message: e.to_string(),
     })?;
-    let (summary, first_error) = fly_bodies(prepared, Some(out_dir))?;
+    let mut teardown = Teardown::empty();
+    let (summary, first_error) = fly_bodies(prepared, Some(out_dir), &mut teardown)?;
     let summary_path = out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Output {
         path: summary_path.clone(),
@@ -337,7 +343,33 @@ pub fn run(prepared: Prepared, out_dir: &Path) -> Result<RunSummary, HostError> 
 /// body is recorded in its report (`status` `failed`, `error`), as in [`run`]; the extrema are
 /// those of the same output rows [`run`] would write.
 pub fn run_in_memory(prepared: Prepared) -> RunSummary {
-    match fly_bodies(prepared, None) {
+    run_in_memory_deferred(prepared).0
+}
+
+/// What a flight leaves behind: the flight model, the wired bodies with their model
+/// instances, and the plugin libraries. Dropping it frees the instances, then unloads the
+/// libraries.
+pub struct Teardown {
+    _evaluators: Vec<Evaluator>,
+    _flight: Option<LoadedFlightModel>,
+    _registry: Option<Registry>,
+}
+
+impl Teardown {
+    fn empty() -> Self {
+        Teardown {
+            _evaluators: Vec::new(),
+            _flight: None,
+            _registry: None,
+        }
+    }
+}
+
+/// As [`run_in_memory`], handing back what the flight leaves behind instead of freeing it,
+/// for a caller that frees it later (outside a timed region, or on another thread).
+pub fn run_in_memory_deferred(prepared: Prepared) -> (RunSummary, Teardown) {
+    let mut teardown = Teardown::empty();
+    let summary = match fly_bodies(prepared, None, &mut teardown) {
         Ok((summary, _)) => summary,
         // Without files there is no output error to stop on.
         Err(e) => RunSummary {
@@ -345,7 +377,8 @@ pub fn run_in_memory(prepared: Prepared) -> RunSummary {
             provenance: serde_json::Value::Null,
             bodies: vec![BodyReport::not_flown("", e.to_string())],
         },
-    }
+    };
+    (summary, teardown)
 }
 
 /// Fly every body in order, writing `<body>.csv` into `out_dir` when given. Returns the
@@ -353,6 +386,7 @@ pub fn run_in_memory(prepared: Prepared) -> RunSummary {
 fn fly_bodies(
     prepared: Prepared,
     out_dir: Option<&Path>,
+    teardown: &mut Teardown,
 ) -> Result<(RunSummary, Option<RunError>), HostError> {
     let Prepared {
         flight,
@@ -374,7 +408,9 @@ fn fly_bodies(
             }
         };
         let csv_path = out_dir.map(|d| d.join(format!("{}.csv", body.name)));
-        let (report, error) = run_body(&flight, body, &columns, csv_path.as_deref(), t0, &copies)?;
+        let (report, error, ev) =
+            run_body(&flight, body, &columns, csv_path.as_deref(), t0, &copies)?;
+        teardown._evaluators.push(ev);
         reports.push(report);
         if first_error.is_none() {
             first_error = error;
@@ -382,11 +418,14 @@ fn fly_bodies(
     }
     // After the flight: the libraries' hashes were computed meanwhile in the background.
     let name = flight.model.name.clone();
-    let provenance = provenance(&Prepared {
+    let done = Prepared {
         flight,
         registry,
         bodies: Vec::new(),
-    });
+    };
+    let provenance = provenance(&done);
+    teardown._flight = Some(done.flight);
+    teardown._registry = Some(done.registry);
     let summary = RunSummary {
         name,
         provenance,
@@ -449,6 +488,15 @@ impl AnyStepper {
     ) -> Result<(), IntegratorError<RunError>> {
         dispatch!(self, s => s.start(sys, t, y))
     }
+    fn start_with_step(
+        &mut self,
+        sys: &mut System<'_>,
+        t: f64,
+        y: &[f64],
+        h: f64,
+    ) -> Result<(), IntegratorError<RunError>> {
+        dispatch!(self, s => s.start_with_step(sys, t, y, h))
+    }
     fn step(
         &mut self,
         sys: &mut System<'_>,
@@ -458,6 +506,13 @@ impl AnyStepper {
     }
     fn y(&self) -> &[f64] {
         dispatch!(self, s => s.y())
+    }
+    /// The step size the next step would try (s).
+    fn next_h(&self) -> f64 {
+        match self {
+            AnyStepper::Dopri5(s) => s.next_h(),
+            AnyStepper::Rk4(s) => s.last_h(),
+        }
     }
     fn dense(&self, t: f64, out: &mut [f64]) {
         dispatch!(self, s => s.dense(t, out))
@@ -825,7 +880,7 @@ fn run_body(
     csv_path: Option<&Path>,
     t0: f64,
     copies: &[(usize, f64)],
-) -> Result<(BodyReport, Option<RunError>), HostError> {
+) -> Result<(BodyReport, Option<RunError>, Evaluator), HostError> {
     let name = body.name.clone();
     let mut ev = Evaluator::new(body);
     for &(slot, value) in copies {
@@ -886,7 +941,7 @@ fn run_body(
         evaluations: ev.evaluations,
         csv: csv_path.map(Path::to_path_buf),
     };
-    Ok((report, error))
+    Ok((report, error, ev))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -934,6 +989,10 @@ fn fly(
         })?;
         let mut ending = Ending::new(&until, events, t_start);
         let ended_at_entry = ending.fire_at_entry(ev, *t);
+        // The models' next breakpoint: no step spans it, and the integration restarts there
+        // (with the step size it had: `resume_h`), because the derivatives may jump.
+        let mut next_break = ev.next_breakpoint(*t)?;
+        let mut resume_h: Option<f64> = None;
         let mut restart = true;
         let mut end_now = false;
         // The store holds output rows' values instead of those at (t, y): evaluate at (t, y)
@@ -944,22 +1003,32 @@ fn fly(
                 break;
             }
             if restart {
+                if stale {
+                    ev.evaluate(*t, y, dydt)?;
+                    stale = false;
+                }
                 // The store holds the state at t here; `start` leaves it at a trial point.
                 ending.crossings_into(&mut unfired);
                 for &(i, slot, value, _) in &unfired {
                     ending.g_prev[i] = Some(condition_value(ev, slot, value));
                 }
-                stepper
-                    .start(&mut System { evaluator: ev }, *t, y)
-                    .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
+                let started = match resume_h.take() {
+                    Some(h) => stepper.start_with_step(&mut System::new(ev), *t, y, h),
+                    None => stepper.start(&mut System::new(ev), *t, y),
+                };
+                started.map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
                 restart = false;
             }
             let t_prev = *t;
             y_start.copy_from_slice(y);
             let t_end = ending.t_end();
-            let t_stop = t_end.min(clock.next_tick(ev));
+            let t_stop = t_end.min(clock.next_tick(ev)).min(next_break);
             let evaluations_before = ev.evaluations;
-            let t_new = match stepper.step(&mut System { evaluator: ev }, t_stop) {
+            let mut system = System {
+                evaluator: ev,
+                breakpoint: next_break,
+            };
+            let t_new = match stepper.step(&mut system, t_stop) {
                 Ok(t_new) => t_new,
                 Err(e) => {
                     if stale && ev.evaluations == evaluations_before {
@@ -1031,13 +1100,19 @@ fn fly(
                 // Land on the event by integrating again from the start of the step: the
                 // dense output of a step that spans a discontinuity of the right-hand side
                 // (a thrust cut-off at burnout) is less accurate than steps ending there.
-                if t_event > t_prev {
+                if t_event == t_new {
+                    // The step ended on the event (a crossing exactly at a breakpoint or at
+                    // the step's end): its end state is the state at the event.
+                    write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, false)?;
+                } else if t_event > t_prev {
+                    // One step over the whole span first: shorter than the accepted step
+                    // that contained the event, and no longer across it.
                     stepper
-                        .start(&mut System { evaluator: ev }, t_prev, &y_start)
+                        .start_with_step(&mut System::new(ev), t_prev, &y_start, t_event - t_prev)
                         .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
                     loop {
                         let reached = stepper
-                            .step(&mut System { evaluator: ev }, t_event)
+                            .step(&mut System::new(ev), t_event)
                             .map_err(|e| integrator_error(&body_name, &phase_name, ev, e))?;
                         let last = reached >= t_event;
                         write_grid_rows(
@@ -1071,6 +1146,11 @@ fn fly(
             if ev.step_accepted(t_new, dydt)? {
                 ev.evaluate(t_new, y, dydt)?;
             }
+            if t_new == next_break {
+                restart = true;
+                resume_h = Some(stepper.next_h());
+            }
+            next_break = ev.next_breakpoint(t_new)?;
             progress.extrema.update(&ev.store);
             // A row at a sample time shows the values after that sample's update.
             let sample_now = Progress::same_time(t_new, clock.next_tick(ev));
@@ -1097,6 +1177,11 @@ fn fly(
                 if write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)? {
                     ev.evaluate(t_new, y, dydt)?;
                 }
+                if t_new == next_break {
+                    restart = true;
+                    resume_h = Some(stepper.next_h());
+                }
+                next_break = ev.next_breakpoint(t_new)?;
             }
         }
         if stale {

@@ -123,6 +123,10 @@ pub struct InstanceLayout {
     pub output_slot: usize,
     /// Number of output values.
     pub n_outputs: usize,
+    /// Store indices of its breakpoint outputs (next breakpoint times, s; `+inf` when none).
+    pub breakpoint_slots: Vec<usize>,
+    /// Store index ranges of its outputs that must be finite: all but the breakpoints.
+    pub finite_outputs: Vec<std::ops::Range<usize>>,
     /// Offset of its states in the integrator's state vector.
     pub y_offset: usize,
     /// Its inputs.
@@ -369,13 +373,24 @@ pub fn wire(
         }
         let output_slot = slot;
         let mut n_outputs = 0;
+        let mut breakpoint_slots = Vec::new();
+        let mut finite_outputs: Vec<std::ops::Range<usize>> = Vec::new();
         for p in decl.ports.iter().filter(|p| {
             matches!(
                 p.role,
-                PortRole::Output | PortRole::Contribution | PortRole::Event
+                PortRole::Output | PortRole::Contribution | PortRole::Event | PortRole::Breakpoint
             )
         }) {
             variables.push(port_variable(&names[i], p, slot, Producer::Output(i)));
+            let range = slot..slot + p.size as usize;
+            if p.role == PortRole::Breakpoint {
+                breakpoint_slots.push(slot);
+            } else {
+                match finite_outputs.last_mut() {
+                    Some(last) if last.end == range.start => last.end = range.end,
+                    _ => finite_outputs.push(range),
+                }
+            }
             slot += p.size as usize;
             n_outputs += p.size as usize;
         }
@@ -408,6 +423,8 @@ pub fn wire(
             n_states,
             output_slot,
             n_outputs,
+            breakpoint_slots,
+            finite_outputs,
             y_offset,
             inputs,
             n_inputs,

@@ -32,6 +32,13 @@ pub enum PortRole {
     /// An event indicator: the host fires event `<instance>.<name>` when it crosses zero in the
     /// declared direction.
     Event,
+    /// The time (s) of the model's next breakpoint after the evaluation time: an instant at
+    /// which its outputs or derivatives change abruptly in time (a corner or a jump of a table
+    /// in time, such as a thrust curve), `+inf` when there is none. The host ends integration
+    /// steps there, so that no step spans the kink (a step across one loses the method's
+    /// order: the error control rejects and shrinks steps around it). Read at accepted
+    /// points; a value not after the current time is ignored.
+    Breakpoint,
 }
 
 /// The direction in which a value must cross its threshold.
@@ -125,7 +132,12 @@ impl Declaration {
 pub const INPUT_ROLES: [PortRole; 3] =
     [PortRole::Input, PortRole::SumInput, PortRole::InitialInput];
 /// Roles stored in the output buffer.
-pub const OUTPUT_ROLES: [PortRole; 3] = [PortRole::Output, PortRole::Contribution, PortRole::Event];
+pub const OUTPUT_ROLES: [PortRole; 4] = [
+    PortRole::Output,
+    PortRole::Contribution,
+    PortRole::Event,
+    PortRole::Breakpoint,
+];
 /// Roles stored in the state buffer.
 pub const STATE_ROLES: [PortRole; 1] = [PortRole::State];
 
@@ -327,6 +339,19 @@ impl PortSpec<'_> {
         if self.port.size != 1 {
             self.declarer.fail(ModelError::model(format!(
                 "event indicator `{}` must be a scalar",
+                self.port.name
+            )));
+        }
+        self.finish_output()
+    }
+
+    /// Finish as the model's next breakpoint time (see [`PortRole::Breakpoint`]): a scalar in
+    /// `s`.
+    pub fn breakpoint(mut self) -> Output {
+        self.port.role = PortRole::Breakpoint;
+        if self.port.size != 1 || self.port.unit != "s" {
+            self.declarer.fail(ModelError::model(format!(
+                "breakpoint `{}` must be a scalar in s",
                 self.port.name
             )));
         }

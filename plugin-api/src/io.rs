@@ -42,10 +42,12 @@ pub struct IoMut<'a> {
     outputs: &'a mut [f64],
 }
 
+#[inline]
 fn range(offset: u32, size: u32) -> std::ops::Range<usize> {
     offset as usize..(offset + size) as usize
 }
 
+#[inline]
 fn fixed<const N: usize>(values: &[f64]) -> [f64; N] {
     let mut out = [0.0; N];
     let n = N.min(values.len());
@@ -56,61 +58,81 @@ fn fixed<const N: usize>(values: &[f64]) -> [f64; N] {
 macro_rules! reading_methods {
     () => {
         /// Simulation time, s.
+        #[inline]
         pub fn time(&self) -> f64 {
             self.time
         }
 
         /// The call stage being evaluated.
+        #[inline]
         pub fn stage(&self) -> u32 {
             self.stage
         }
 
         /// The values of an input.
+        #[inline]
         pub fn input(&self, h: Input) -> &[f64] {
             &self.inputs[range(h.offset, h.size)]
         }
 
         /// The first value of an input (for scalars).
+        #[inline]
         pub fn scalar(&self, h: Input) -> f64 {
             self.inputs[h.offset as usize]
         }
 
-        /// A 3-vector input.
+        /// A 3-vector input (zero-padded if the input is shorter).
+        #[inline]
         pub fn vector3(&self, h: Input) -> [f64; 3] {
-            fixed(self.input(h))
+            let values = self.input(h);
+            match values.first_chunk::<3>() {
+                Some(v) => *v,
+                None => fixed(values),
+            }
         }
 
-        /// A 3x3 matrix input, row-major.
+        /// A 3x3 matrix input, row-major (zero-padded if the input is shorter).
+        #[inline]
         pub fn matrix3(&self, h: Input) -> [f64; 9] {
-            fixed(self.input(h))
+            let values = self.input(h);
+            match values.first_chunk::<9>() {
+                Some(v) => *v,
+                None => fixed(values),
+            }
         }
 
         /// The values of a state.
+        #[inline]
         pub fn state(&self, h: State) -> &[f64] {
             &self.states[range(h.offset, h.size)]
         }
 
         /// The first value of a state (for scalars).
+        #[inline]
         pub fn state_scalar(&self, h: State) -> f64 {
             self.states[h.offset as usize]
         }
 
         /// All states of the model, in declaration order.
+        #[inline]
         pub fn states(&self) -> &[f64] {
             self.states
         }
 
         /// Write an output (or contribution, or event indicator).
+        #[inline]
         pub fn set(&mut self, h: Output, values: &[f64]) {
             self.outputs[range(h.offset, h.size)].copy_from_slice(values);
         }
 
         /// Write a scalar output.
+        #[inline]
         pub fn set_scalar(&mut self, h: Output, value: f64) {
             self.outputs[h.offset as usize] = value;
         }
 
         /// The current value of one of the model's own outputs.
+        #[inline]
         pub fn output(&self, h: Output) -> &[f64] {
             &self.outputs[range(h.offset, h.size)]
         }
@@ -119,6 +141,7 @@ macro_rules! reading_methods {
 
 impl<'a> Io<'a> {
     /// The view of a `derivatives` call.
+    #[inline]
     pub fn new(b: Buffers<'a>) -> Self {
         Io {
             time: b.time,
@@ -133,16 +156,19 @@ impl<'a> Io<'a> {
     reading_methods!();
 
     /// Write the time derivative of a state.
+    #[inline]
     pub fn set_derivative(&mut self, h: State, values: &[f64]) {
         self.derivatives[range(h.offset, h.size)].copy_from_slice(values);
     }
 
     /// Write the time derivative of a scalar state.
+    #[inline]
     pub fn set_derivative_scalar(&mut self, h: State, value: f64) {
         self.derivatives[h.offset as usize] = value;
     }
 
     /// All state derivatives of the model, in declaration order.
+    #[inline]
     pub fn derivatives_mut(&mut self) -> &mut [f64] {
         self.derivatives
     }
@@ -150,6 +176,7 @@ impl<'a> Io<'a> {
 
 impl<'a> IoMut<'a> {
     /// The view of an `initialise`, `discrete_update` or `on_event` call.
+    #[inline]
     pub fn new(b: Buffers<'a>) -> Self {
         IoMut {
             time: b.time,
@@ -163,6 +190,7 @@ impl<'a> IoMut<'a> {
     reading_methods!();
 
     /// Set a state (initial conditions, resets at events).
+    #[inline]
     pub fn set_state(&mut self, h: State, values: &[f64]) {
         self.states[range(h.offset, h.size)].copy_from_slice(values);
     }

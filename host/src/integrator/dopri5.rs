@@ -433,6 +433,25 @@ impl Stepper for Dopri5 {
         Ok(())
     }
 
+    fn start_with_step<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y0: &[f64],
+        h: f64,
+    ) -> Result<(), IntegratorError<S::Error>> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(IntegratorError::InvalidSettings(format!(
+                "first step size must be positive and finite, got {h} s"
+            )));
+        }
+        let configured = self.limits.h_init;
+        self.limits.h_init = Some(h.min(self.limits.h_max).max(self.h_floor()));
+        let started = self.start(sys, t0, y0);
+        self.limits.h_init = configured;
+        started
+    }
+
     fn step<S: OdeSystem>(
         &mut self,
         sys: &mut S,

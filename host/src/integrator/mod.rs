@@ -119,6 +119,18 @@ pub trait Stepper {
         t0: f64,
         y0: &[f64],
     ) -> Result<(), IntegratorError<S::Error>>;
+    /// As [`Stepper::start`], with the first step size `h` (s) instead of the settings' or
+    /// the estimated one (an adaptive method still adapts it; a fixed-step one ignores it).
+    fn start_with_step<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y0: &[f64],
+        h: f64,
+    ) -> Result<(), IntegratorError<S::Error>> {
+        let _ = h;
+        self.start(sys, t0, y0)
+    }
     /// One accepted step, never beyond `t_stop` (s): h is clipped so t + h <= t_stop,
     /// landing exactly on t_stop when clipped. Returns the new t (s).
     fn step<S: OdeSystem>(

@@ -19,6 +19,8 @@
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
 
+use crate::input_array;
+
 /// The kind `air_data`.
 pub const AIR_DATA: KindInfo = KindInfo {
     name: "air_data",
@@ -166,10 +168,10 @@ fn times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
 
 impl Model for AirData {
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let v = io.vector3(self.velocity);
-        let wind_ned = io.vector3(self.wind);
-        let c_be = io.matrix3(self.dcm_body);
-        let c_ne = io.matrix3(self.dcm_ned);
+        let v = input_array::<3>(io.input(self.velocity))?;
+        let wind_ned = input_array::<3>(io.input(self.wind))?;
+        let c_be = input_array::<9>(io.input(self.dcm_body))?;
+        let c_ne = input_array::<9>(io.input(self.dcm_ned))?;
         let rho = io.scalar(self.density);
         let a = io.scalar(self.speed_of_sound);
         if !(rho.is_finite() && rho >= 0.0) {
@@ -182,7 +184,7 @@ impl Model for AirData {
                 "speed_of_sound is not positive and finite: no Mach number",
             ));
         }
-        let wind_body = times(&c_be, &transpose_times(&c_ne, &wind_ned));
+        let wind_body = times(c_be, &transpose_times(c_ne, wind_ned));
         let [u, vy, w] = [
             v[0] - wind_body[0],
             v[1] - wind_body[1],

@@ -75,7 +75,8 @@ use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc,
 };
 
-use crate::mach_table::MachTable;
+use crate::input_array;
+use crate::mach_table::{MachColumns, MachTable};
 
 /// Default floor of the airspeed in the non-dimensional rates, m/s.
 pub const DEFAULT_MIN_AIRSPEED: f64 = 0.1;
@@ -169,13 +170,14 @@ impl AirInputs {
     }
 
     /// Read and check the inputs (domain errors for values no air data can have).
+    #[inline]
     pub(crate) fn read(&self, io: &Io<'_>) -> Result<Flow, ModelError> {
         let f = Flow {
-            v: io.vector3(self.velocity_air),
+            v: *input_array::<3>(io.input(self.velocity_air))?,
             speed: io.scalar(self.airspeed),
             qbar: io.scalar(self.dynamic_pressure),
             mach: io.scalar(self.mach),
-            rate: io.vector3(self.rate),
+            rate: *input_array::<3>(io.input(self.rate))?,
             x_cm: io.scalar(self.cm_station),
         };
         if !(f.speed.is_finite() && f.speed >= 0.0) {
@@ -269,6 +271,7 @@ impl LoadOutputs {
 
 /// Total angle of attack `atan2(c, u)` and the crossflow direction `(e_y, e_z)`
 /// (`(0, 0)` when there is no crossflow) of an air-relative velocity.
+#[inline]
 pub(crate) fn crossflow(v: [f64; 3]) -> (f64, f64, f64) {
     let c = v[1].hypot(v[2]);
     if c > 0.0 {
@@ -313,6 +316,7 @@ pub(crate) struct Coefficients {
 }
 
 /// Force and moment about the current CM (body axes) of `c` at `flow`; see the module doc.
+#[inline]
 pub(crate) fn loads(
     g: &Geometry,
     flow: &Flow,
@@ -336,6 +340,7 @@ pub(crate) fn loads(
 }
 
 /// Write the loads and telemetry.
+#[inline]
 pub(crate) fn write(
     io: &mut Io<'_>,
     o: &LoadOutputs,
@@ -534,17 +539,27 @@ enum StaticMoment {
     CmAlpha { cm_alpha: MachTable, x_ref: f64 },
 }
 
+/// The column of [`LinearAxisymmetric::columns`] that holds the static moment's table:
+/// `cp_station` (m) or `cm_alpha` (1/rad).
+#[derive(Clone, Copy)]
+enum MomentColumn {
+    /// Centre-of-pressure station, m.
+    Cp,
+    /// Cm_alpha about the fixed reference station `x_ref` (m).
+    CmAlpha { x_ref: f64 },
+}
+
 /// An instance of kind `linear_axisymmetric`.
 pub struct LinearAxisymmetric {
     inputs: AirInputs,
     outputs: LoadOutputs,
     geometry: Geometry,
-    ca: MachTable,
-    cn_alpha: MachTable,
-    moment: StaticMoment,
-    cm_q: MachTable,
-    cl_p: MachTable,
-    cl_delta: MachTable,
+    /// Against Mach, located once per call: CA, CN_alpha (1/rad), the static moment's table
+    /// ([`MomentColumn`]), Cm_q (1/rad), Cl_p (1/rad), Cl_delta (1/rad).
+    columns: MachColumns<6>,
+    /// What the third column is.
+    moment: MomentColumn,
+    /// Fin cant angle, rad.
     fin_cant: f64,
 }
 
@@ -636,16 +651,19 @@ impl LinearAxisymmetric {
 
         let inputs = AirInputs::declare(d);
         let outputs = LoadOutputs::declare(d);
+        let (moment_table, moment) = match &moment {
+            StaticMoment::Cp(cp) => (cp, MomentColumn::Cp),
+            StaticMoment::CmAlpha { cm_alpha, x_ref } => {
+                (cm_alpha, MomentColumn::CmAlpha { x_ref: *x_ref })
+            }
+        };
+        let columns = MachColumns::new([&ca, &cn_alpha, moment_table, &cm_q, &cl_p, &cl_delta])?;
         Ok(Box::new(LinearAxisymmetric {
             inputs,
             outputs,
             geometry,
-            ca,
-            cn_alpha,
+            columns,
             moment,
-            cm_q,
-            cl_p,
-            cl_delta,
             fin_cant,
         }))
     }
@@ -656,27 +674,23 @@ impl Model for LinearAxisymmetric {
         let flow = self.inputs.read(io)?;
         let m = flow.mach;
         let (alpha_t, e_y, e_z) = crossflow(flow.v);
-        let cn_alpha = self.cn_alpha.eval(m);
-        let (cm, x_ref, cp) = match &self.moment {
-            StaticMoment::Cp(cp) => {
-                let x_cp = cp.eval(m);
-                (0.0, x_cp, x_cp)
-            }
-            StaticMoment::CmAlpha { cm_alpha, x_ref } => {
-                let cm_alpha = cm_alpha.eval(m);
+        let [ca, cn_alpha, moment, cm_q, cl_p, cl_delta] = self.columns.eval(m);
+        let (cm, x_ref, cp) = match self.moment {
+            MomentColumn::Cp => (0.0, moment, moment),
+            MomentColumn::CmAlpha { x_ref } => {
                 // cn_alpha is of one sign at the breakpoints, so its interpolant is non-zero.
-                let x_cp = x_ref - self.geometry.length * cm_alpha / cn_alpha;
-                (cm_alpha * alpha_t, *x_ref, x_cp)
+                let x_cp = x_ref - self.geometry.length * moment / cn_alpha;
+                (moment * alpha_t, x_ref, x_cp)
             }
         };
         let c = Coefficients {
-            ca: self.ca.eval(m),
+            ca,
             cn: cn_alpha * alpha_t,
             cm,
             x_ref,
-            cm_q: self.cm_q.eval(m),
-            cl_p: self.cl_p.eval(m),
-            cl_0: self.cl_delta.eval(m) * self.fin_cant,
+            cm_q,
+            cl_p,
+            cl_0: cl_delta * self.fin_cant,
         };
         let (force, moment) = loads(&self.geometry, &flow, &c, e_y, e_z);
         write(io, &self.outputs, &force, &moment, &c, cp);

@@ -148,6 +148,44 @@ impl MachTable {
     }
 }
 
+/// Coefficients tabulated against the same Mach breakpoints, interpolated as [`MachTable`]
+/// interpolates each of them (the same values, bit for bit) with one search per evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MachColumns<const N: usize> {
+    /// The breakpoints, strictly increasing.
+    mach: Vec<f64>,
+    /// `rows[k][i]`: coefficient `i` at `mach[k]`.
+    rows: Vec<[f64; N]>,
+}
+
+impl<const N: usize> MachColumns<N> {
+    /// The columns `tables`, which must have the same breakpoints (a model error otherwise:
+    /// the caller builds them on one Mach axis).
+    pub fn new(tables: [&MachTable; N]) -> Result<Self, ModelError> {
+        let mach = match tables.first() {
+            Some(t) => t.mach.clone(),
+            None => return Err(ModelError::model("MachColumns: no tables")),
+        };
+        if tables.iter().any(|t| t.mach != mach) {
+            return Err(ModelError::model(
+                "MachColumns: the tables have different Mach breakpoints",
+            ));
+        }
+        let rows = (0..mach.len())
+            .map(|k| std::array::from_fn(|i| tables[i].values[k]))
+            .collect();
+        Ok(MachColumns { mach, rows })
+    }
+
+    /// The value of every coefficient at Mach `m` (no allocation): `tables[i].eval(m)` of the
+    /// tables it was built from.
+    pub fn eval(&self, m: f64) -> [f64; N] {
+        let b = bracket(&self.mach, m);
+        let (lo, hi) = (&self.rows[b.lo], &self.rows[b.hi]);
+        std::array::from_fn(|i| (1.0 - b.w) * lo[i] + b.w * hi[i])
+    }
+}
+
 /// A coefficient tabulated against Mach number (rows) and total angle of attack (columns),
 /// bilinear between breakpoints, each axis held at its ends.
 #[derive(Clone, Debug, PartialEq)]
@@ -268,6 +306,33 @@ mod tests {
         let c = MachTable::constant("mach", &[0.0, 1.0, 3.0], -2.5).unwrap();
         assert_eq!(c.values(), &[-2.5, -2.5, -2.5]);
         assert_eq!(c.eval(1.7), -2.5);
+    }
+
+    /// [`MachColumns`] gives each of its tables' own values bit for bit (one search for all):
+    /// between breakpoints, at them, held beyond both ends and at NaN; tables on other
+    /// breakpoints are refused.
+    #[test]
+    fn columns_equal_their_tables_bit_for_bit() {
+        let mach = [0.0, 0.5, 0.8, 1.2, 3.0];
+        let a = MachTable::new("a", "mach", &mach, &[0.45, 0.45, 0.57, 0.81, 0.49]).unwrap();
+        let b = MachTable::new("b", "mach", &mach, &[24.49, 27.97, 39.48, 39.38, 16.84]).unwrap();
+        let c = MachTable::constant("mach", &mach, -2.5).unwrap();
+        let cols = MachColumns::new([&a, &b, &c]).unwrap();
+        let mut ms: Vec<f64> = (0..=400).map(|k| -0.5 + 0.01 * k as f64).collect();
+        ms.extend(mach);
+        ms.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300]);
+        for m in ms {
+            let got = cols.eval(m).map(f64::to_bits);
+            let want = [a.eval(m), b.eval(m), c.eval(m)].map(f64::to_bits);
+            assert_eq!(got, want, "Mach {m}");
+        }
+        let one = MachTable::new("one", "mach", &[0.7], &[1.5]).unwrap();
+        let single = MachColumns::new([&one]).unwrap();
+        for m in [0.0, 0.7, 9.0, f64::NAN] {
+            assert_eq!(single.eval(m), [1.5]);
+        }
+        let other = MachTable::new("d", "mach", &[0.0, 1.0], &[1.0, 2.0]).unwrap();
+        assert!(MachColumns::new([&a, &other]).is_err());
     }
 
     fn param_message(r: Result<MachTable, ModelError>) -> String {

@@ -23,14 +23,16 @@ use rts_plugin_api::testing::create;
 use rts_plugin_api::Buffers;
 use serde_json::{json, Value};
 
-use crate::pid_attitude::tests::{controller, eval, initialise, inputs, sample, N_IN, N_OUT};
+use crate::pid_attitude::tests::{
+    controller, eval, initialise, inputs, sample, N_CONTROL, N_IN, N_OUT,
+};
 
 const THRUST: f64 = 1000.0;
 const ARM: f64 = 2.0;
 const I_PITCH_YAW: f64 = 100.0;
 const I_ROLL: f64 = 10.0;
-/// Gimballed-motor outputs: 18 core values, then `deflection` (2).
-const MOTOR_OUT: usize = 20;
+/// Gimballed-motor outputs: 19 core values (the last the breakpoint), then `deflection` (2).
+const MOTOR_OUT: usize = 21;
 const MOMENT: usize = 3;
 
 /// One axis of the loop: controller, motor, inertia.
@@ -367,7 +369,11 @@ fn discrete_pid_matches_the_zero_order_hold_recursion() {
         max_u = max_u.max(u.abs());
         for j in 0..sub {
             let (next, out) = rk4(|t, x| l.rhs_held(t, x), t + j as f64 * h, &x, h);
-            assert_eq!(out, held, "held between samples at k {k}, sub-step {j}");
+            assert_eq!(
+                out[..N_CONTROL],
+                held[..N_CONTROL],
+                "held between samples at k {k}, sub-step {j}"
+            );
             x = next;
         }
         int += period * e;

@@ -215,6 +215,8 @@ pub struct PidAttitude {
     deflection_out: Output,
     roll_out: Output,
     error_out: Output,
+    /// Breakpoint: host time of the next reference point, s.
+    next_point_out: Output,
 }
 
 /// Error and rate error at one evaluation.
@@ -413,6 +415,17 @@ impl PidAttitude {
             )
             .output();
 
+        let next_point_out = d
+            .port(
+                "next_reference_point",
+                1,
+                "s",
+                "none",
+                "host time of the next point of the reference programme (its rates jump \
+                 there), s; +inf after the last: a breakpoint, the integrator ends steps there",
+            )
+            .breakpoint();
+
         Ok(Box::new(PidAttitude {
             frame,
             reference,
@@ -431,7 +444,15 @@ impl PidAttitude {
             deflection_out,
             roll_out,
             error_out,
+            next_point_out,
         }))
+    }
+
+    /// Host time of the next reference point after host time `t` (s; `+inf` after the last
+    /// or before initialise).
+    fn next_point(&self, t: f64) -> f64 {
+        self.start
+            .map_or(f64::INFINITY, |t0| self.reference.next_point(t0, t))
     }
 
     fn not_initialised() -> ModelError {
@@ -509,6 +530,7 @@ impl Model for PidAttitude {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
+        io.set_scalar(self.next_point_out, self.next_point(io.scalar(self.time)));
         match self.mode {
             Mode::Continuous { integral } => {
                 let s = self.sense(&readings!(self, io))?;
@@ -552,6 +574,8 @@ impl Model for PidAttitude {
         *held_e = s.e;
         let (u, e) = (*held_u, *held_e);
         self.write(&mut |h, v| io.set(h, v), &u, &e);
+        let next_point = self.next_point(io.scalar(self.time));
+        io.set_scalar(self.next_point_out, next_point);
         Ok(())
     }
 }
@@ -571,7 +595,9 @@ pub(crate) mod tests {
     /// dcm_ned_from_ecef 11..20, rate_inertial_body 20..23. Outputs: deflection_command 0..2,
     /// roll_command 2, attitude_error 3..6.
     pub(crate) const N_IN: usize = 23;
-    pub(crate) const N_OUT: usize = 6;
+    pub(crate) const N_OUT: usize = 7;
+    /// The control outputs (deflection, roll, error) before the breakpoint output.
+    pub(crate) const N_CONTROL: usize = 6;
 
     pub(crate) fn inputs(
         t: f64,
@@ -676,6 +702,7 @@ pub(crate) mod tests {
             s("deflection_command", Output, 2, "rad", "body"),
             s("roll_command", Output, 1, "N*m", "none"),
             s("attitude_error", Output, 3, "rad", "body"),
+            s("next_reference_point", Breakpoint, 1, "s", "none"),
         ];
         let p = json!({"frame": "ned", "reference": constant_reference(0.0, 0.0, 0.0),
                        "kp": [1.0, 1.0, 1.0]});
@@ -778,7 +805,7 @@ pub(crate) mod tests {
         initialise(&mut n, &inputs(t0, w_e, &c_be, &c_ne, w));
         let (o, _) = eval(&n, &inputs(t0 + 1000.0, w_e, &c_be, &c_ne, w), [0.0; 3]);
         // error zero and rate error |w - C_BE w_e z| = 0 to rounding (1e-20 of 7e-5).
-        assert!(o.iter().all(|v| v.abs() < 1e-19), "{o:?}");
+        assert!(o[..N_CONTROL].iter().all(|v| v.abs() < 1e-19), "{o:?}");
 
         let mut li = base;
         li["frame"] = json!("launch_inertial");
@@ -821,14 +848,17 @@ pub(crate) mod tests {
         let q = -1f64.to_radians();
         let (o, _) = eval(&c, &inputs(5.0, 0.0, &at5, &id(), [0.0, q, 0.0]), [0.0; 3]);
         // 1e-15: DCM products of unit-size elements and a rate of 0.017 rad/s
-        assert!(o.iter().all(|v| v.abs() < 1e-15), "{o:?}");
+        assert!(o[..N_CONTROL].iter().all(|v| v.abs() < 1e-15), "{o:?}");
+        // the breakpoint: the next reference point after t = 5 s, started at 0
+        assert_eq!(o[N_CONTROL], 10.0);
         let (o, _) = eval(&c, &inputs(5.0, 0.0, &at5, &id(), [0.0; 3]), [0.0; 3]);
         // u_pitch = kd (q_ref - 0) = q_ref = q; command = -u_pitch
         assert!((o[0] + q).abs() < 1e-15, "{o:?}");
         // After the last point the reference holds: no feedforward.
         let at25 = dcm_321(90f64.to_radians(), 80f64.to_radians(), 0.0);
         let (o, _) = eval(&c, &inputs(25.0, 0.0, &at25, &id(), [0.0; 3]), [0.0; 3]);
-        assert!(o.iter().all(|v| v.abs() < 1e-15), "{o:?}");
+        assert!(o[..N_CONTROL].iter().all(|v| v.abs() < 1e-15), "{o:?}");
+        assert_eq!(o[N_CONTROL], f64::INFINITY);
     }
 
     /// Output limits clamp u; the integral holds while the output is saturated and the error
@@ -893,7 +923,9 @@ pub(crate) mod tests {
         let e = 1f64.to_radians();
         // before the first sample: zero (the initial held value)
         let (o, _) = eval(&c, &inputs(0.0, 0.0, &id(), &id(), [0.0; 3]), [0.0; 3]);
-        assert_eq!(o, [0.0; N_OUT]);
+        assert_eq!(o[..N_CONTROL], [0.0; N_CONTROL]);
+        // one reference point, at the start: no breakpoint after it
+        assert_eq!(o[N_CONTROL], f64::INFINITY);
         // sample 0: u = kp e + ki I_0 = 2 e (I_0 = 0); then I_1 = T e
         let o0 = sample(&mut c, &inputs(0.0, 0.0, &id(), &id(), [0.0; 3]));
         assert!((o0[0] + 2.0 * e).abs() < 1e-16, "{o0:?}");

@@ -109,6 +109,15 @@ impl AttitudeTable {
         Self::from_degrees(param, time, angles)
     }
 
+    /// The first point of the programme after host time `t` (s), for a programme started at
+    /// host time `t0` (s): the smallest `t0 + time[k] > t` (the rates jump there), `+inf`
+    /// after the last. Compared in host time, so that a step landing on it moves on to the
+    /// next point.
+    pub fn next_point(&self, t0: f64, t: f64) -> f64 {
+        let k = self.time.partition_point(|&x| t0 + x <= t);
+        self.time.get(k).map_or(f64::INFINITY, |&x| t0 + x)
+    }
+
     /// The reference at time `t` (s; NaN is treated as before the first point).
     pub fn eval(&self, t: f64) -> ReferenceSample {
         let n = self.time.len();
@@ -143,6 +152,24 @@ impl AttitudeTable {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn next_point_is_strictly_after_in_host_time() {
+        let r = AttitudeTable::from_param(
+            "reference",
+            &json!({"time": [0.0, 0.1, 20.0],
+                    "euler321_deg": [[0, 90, 0], [0, 80, 0], [0, 10, 0]]}),
+        )
+        .unwrap();
+        let t0 = 3.3;
+        assert_eq!(r.next_point(t0, 0.0), t0);
+        assert_eq!(r.next_point(t0, t0), t0 + 0.1);
+        // Landing exactly on a point (the host's clipped step ends at t0 + 0.1 as computed
+        // here) moves on to the next one.
+        assert_eq!(r.next_point(t0, t0 + 0.1), t0 + 20.0);
+        assert_eq!(r.next_point(t0, t0 + 19.0), t0 + 20.0);
+        assert_eq!(r.next_point(t0, t0 + 20.0), f64::INFINITY);
+    }
 
     #[test]
     fn interpolates_and_holds() {

@@ -47,9 +47,15 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 /// 2-3-1 direction-cosine matrix `C_BV = R1(phi) R3(psi) R2(theta)` from the local vertical
 /// F_V (N, E, D) to the body F_B (angles in rad; closed form of euler231.md).
 pub fn dcm_231(theta: f64, psi: f64, phi: f64) -> Matrix3<f64> {
-    let (st, ct) = theta.sin_cos();
-    let (ss, cs) = psi.sin_cos();
-    let (sf, cf) = phi.sin_cos();
+    dcm_231_of(theta.sin_cos(), psi.sin_cos(), phi.sin_cos())
+}
+
+/// [`dcm_231`] of the (sine, cosine) pairs of theta, psi and phi (dimensionless).
+pub fn dcm_231_of(
+    (st, ct): (f64, f64),
+    (ss, cs): (f64, f64),
+    (sf, cf): (f64, f64),
+) -> Matrix3<f64> {
     Matrix3::new(
         cs * ct,
         ss,
@@ -99,8 +105,18 @@ pub fn euler231_rates(
     q1: f64,
     r1: f64,
 ) -> (f64, f64, f64) {
-    let (sf, cf) = phi.sin_cos();
-    let (ss, cs) = psi.sin_cos();
+    euler231_rates_of(psi.sin_cos(), phi.sin_cos(), p1, q1, r1)
+}
+
+/// [`euler231_rates`] (rad/s) of the (sine, cosine) pairs of psi and phi and the body rates
+/// relative to F_V `(p1, q1, r1)` (rad/s, body axes).
+pub fn euler231_rates_of(
+    (ss, cs): (f64, f64),
+    (sf, cf): (f64, f64),
+    p1: f64,
+    q1: f64,
+    r1: f64,
+) -> (f64, f64, f64) {
     let a = q1 * cf - r1 * sf;
     (a / cs, q1 * sf + r1 * cf, p1 - a * ss / cs)
 }

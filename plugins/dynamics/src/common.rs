@@ -45,6 +45,24 @@ pub(crate) fn from_row_major(v: &[f64; 9]) -> Matrix3<f64> {
     Matrix3::from_row_slice(v)
 }
 
+/// A 3-vector input (its first three values; zeros past the end of a shorter input, as
+/// `Io::vector3`), without `Io::vector3`'s copy through a variable-length `memcpy`.
+pub(crate) fn input_vector3(io: &Io<'_>, h: Input) -> Vector3<f64> {
+    match *io.input(h) {
+        [x, y, z, ..] => Vector3::new(x, y, z),
+        _ => Vector3::from(io.vector3(h)),
+    }
+}
+
+/// A 3x3 matrix input given row-major (its first nine values; zeros past the end of a shorter
+/// input, as `Io::matrix3`), without `Io::matrix3`'s copy through a variable-length `memcpy`.
+pub(crate) fn input_matrix3(io: &Io<'_>, h: Input) -> Matrix3<f64> {
+    match *io.input(h) {
+        [a, b, c, d, e, f, g, h, i, ..] => Matrix3::new(a, b, c, d, e, f, g, h, i),
+        _ => from_row_major(&io.matrix3(h)),
+    }
+}
+
 /// Checks that every value of parameter `name` is finite.
 pub(crate) fn check_finite(name: &str, values: &[f64]) -> Result<(), ModelError> {
     if values.iter().all(|v| v.is_finite()) {

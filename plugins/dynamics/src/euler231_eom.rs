@@ -16,7 +16,7 @@
 //! Schöyer and Wakker (1979), "Rocket Propulsion and Spaceflight Dynamics" (rotation of a body
 //! of variable mass: inertia-variation and jet-damping moments).
 
-use crate::attitude::{dcm_231, dcm_321, euler231_from_dcm, euler231_rates, r3};
+use crate::attitude::{dcm_231_of, dcm_321, euler231_from_dcm, euler231_rates_of, r3};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -100,7 +100,57 @@ impl Euler231State {
 
     /// `C_BV` (F_V -> F_B) of the 2-3-1 angles.
     pub fn dcm_body_from_v(&self) -> Matrix3<f64> {
-        dcm_231(self.theta, self.psi, self.phi)
+        self.trig().dcm_body_from_v()
+    }
+
+    /// The sines and cosines of the five angles, each computed once.
+    pub fn trig(&self) -> StateTrig {
+        StateTrig {
+            theta: self.theta.sin_cos(),
+            psi: self.psi.sin_cos(),
+            phi: self.phi.sin_cos(),
+            longitude: self.longitude.sin_cos(),
+            latitude: self.latitude.sin_cos(),
+        }
+    }
+}
+
+/// The (sine, cosine) pairs of the angles of an [`Euler231State`] (dimensionless), so that the
+/// rotations, the position and the rates of one state share one `sin_cos` per angle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateTrig {
+    /// Of the 2-3-1 angle theta.
+    pub theta: (f64, f64),
+    /// Of the 2-3-1 angle psi.
+    pub psi: (f64, f64),
+    /// Of the 2-3-1 angle phi.
+    pub phi: (f64, f64),
+    /// Of the longitude mu.
+    pub longitude: (f64, f64),
+    /// Of the geocentric latitude lambda.
+    pub latitude: (f64, f64),
+}
+
+impl StateTrig {
+    /// `C_BV` (F_V -> F_B), [`crate::attitude::dcm_231`] of the angles.
+    pub fn dcm_body_from_v(&self) -> Matrix3<f64> {
+        dcm_231_of(self.theta, self.psi, self.phi)
+    }
+
+    /// `C_VE` (ECEF -> F_V), [`dcm_v_from_ecef`] of the longitude and latitude.
+    pub fn dcm_v_from_ecef(&self) -> Matrix3<f64> {
+        dcm_v_of(self.longitude, self.latitude)
+    }
+
+    /// `C_BE = C_BV C_VE` (ECEF -> F_B), [`dcm_body_from_ecef`].
+    pub fn dcm_body_from_ecef(&self) -> Matrix3<f64> {
+        self.dcm_body_from_v() * self.dcm_v_from_ecef()
+    }
+
+    /// ECEF position (m) at the distance `radius` (m), [`position_ecef`].
+    pub fn position_ecef(&self, radius: f64) -> Vector3<f64> {
+        let ((sm, cm), (sl, cl)) = (self.longitude, self.latitude);
+        radius * Vector3::new(cl * cm, cl * sm, sl)
     }
 }
 
@@ -157,11 +207,8 @@ pub fn position_ecef(radius: f64, longitude: f64, latitude: f64) -> Vector3<f64>
     radius * Vector3::new(cl * cm, cl * sm, sl)
 }
 
-/// `C_VE` (ECEF -> F_V): rows are the geocentric north, east and down unit vectors in ECEF,
-/// `R2(-(lambda + pi/2)) R3(mu)` (longitude mu, geocentric latitude lambda, rad).
-pub fn dcm_v_from_ecef(longitude: f64, latitude: f64) -> Matrix3<f64> {
-    let (sm, cm) = longitude.sin_cos();
-    let (sl, cl) = latitude.sin_cos();
+/// [`dcm_v_from_ecef`] of the (sine, cosine) pairs of the longitude and latitude.
+fn dcm_v_of((sm, cm): (f64, f64), (sl, cl): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(
         -sl * cm,
         -sl * sm,
@@ -173,6 +220,12 @@ pub fn dcm_v_from_ecef(longitude: f64, latitude: f64) -> Matrix3<f64> {
         -cl * sm,
         -sl,
     )
+}
+
+/// `C_VE` (ECEF -> F_V): rows are the geocentric north, east and down unit vectors in ECEF,
+/// `R2(-(lambda + pi/2)) R3(mu)` (longitude mu, geocentric latitude lambda, rad).
+pub fn dcm_v_from_ecef(longitude: f64, latitude: f64) -> Matrix3<f64> {
+    dcm_v_of(longitude.sin_cos(), latitude.sin_cos())
 }
 
 /// `C_NE` (ECEF -> geodetic NED): rows N, E, D in ECEF of the longitude and the geodetic
@@ -241,7 +294,16 @@ pub fn omega_v_inertial(
     latitude: f64,
     omega_earth: f64,
 ) -> Vector3<f64> {
-    let (sl, cl) = latitude.sin_cos();
+    omega_v_inertial_of(v_v, radius, latitude.sin_cos(), omega_earth)
+}
+
+/// [`omega_v_inertial`] (rad/s, F_V) of the (sine, cosine) pair of the geocentric latitude.
+fn omega_v_inertial_of(
+    v_v: &Vector3<f64>,
+    radius: f64,
+    (sl, cl): (f64, f64),
+    omega_earth: f64,
+) -> Vector3<f64> {
     Vector3::new(
         v_v.y / radius + omega_earth * cl,
         -v_v.x / radius,
@@ -276,8 +338,9 @@ pub fn omega_ned_inertial(
 /// ```
 ///
 /// with M = `moment_body`, İ = `inertia_rate` (applied with `InertiaRateOnly` and `Full`) and
-/// E = `exhaust_tensor` (applied with `Full` only). Returns dω/dt (rad/s^2); solved by a
-/// stack-allocated LU factorisation of the inertia; all NaN if the inertia is singular.
+/// E = `exhaust_tensor` (applied with `Full` only). Returns dω/dt (rad/s^2); solved by
+/// [`solve_3x3`] (closed-form LDL^T of a symmetric positive definite inertia, else LU); all
+/// NaN if the inertia is singular.
 pub fn angular_acceleration(omega: &Vector3<f64>, inputs: &Euler231Inputs) -> Vector3<f64> {
     let mut rhs = inputs.moment_body - omega.cross(&(inputs.inertia * omega));
     match inputs.variable_mass {
@@ -285,11 +348,40 @@ pub fn angular_acceleration(omega: &Vector3<f64>, inputs: &Euler231Inputs) -> Ve
         VariableMassMoments::InertiaRateOnly => rhs -= inputs.inertia_rate * omega,
         VariableMassMoments::Full => rhs -= (inputs.inertia_rate + inputs.exhaust_tensor) * omega,
     }
-    inputs
-        .inertia
-        .lu()
-        .solve(&rhs)
-        .unwrap_or_else(|| Vector3::repeat(f64::NAN))
+    solve_3x3(&inputs.inertia, &rhs).unwrap_or_else(|| Vector3::repeat(f64::NAN))
+}
+
+/// The solution x of `a x = b` (x in b's units over a's): for a symmetric positive definite
+/// `a` (an inertia tensor) by the closed-form LDL^T factorisation of [`solve_ldlt_3x3`],
+/// otherwise (not bitwise symmetric, not positive definite, not finite) by nalgebra's LU
+/// factorisation with partial pivoting. `None` if `a` is singular. Allocates nothing.
+pub fn solve_3x3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let symmetric = a[(1, 0)] == a[(0, 1)] && a[(2, 0)] == a[(0, 2)] && a[(2, 1)] == a[(1, 2)];
+    symmetric
+        .then(|| solve_ldlt_3x3(a, b))
+        .flatten()
+        .or_else(|| a.lu().solve(b))
+}
+
+/// The solution x of `a x = b` (x in b's units over a's) by the LDL^T factorisation of the
+/// lower triangle of `a`, unrolled (no pivoting, no square roots): backward stable for a
+/// symmetric positive definite `a`, forward error of order kappa(a) eps |x| as LU with partial
+/// pivoting. `None` unless every pivot d_i is positive (not positive definite, or NaN).
+fn solve_ldlt_3x3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let positive = |d: f64| (d > 0.0).then_some(d);
+    let d0 = positive(a[(0, 0)])?;
+    let l10 = a[(1, 0)] / d0;
+    let l20 = a[(2, 0)] / d0;
+    let d1 = positive(a[(1, 1)] - l10 * a[(1, 0)])?;
+    let e21 = a[(2, 1)] - l20 * a[(1, 0)];
+    let l21 = e21 / d1;
+    let d2 = positive(a[(2, 2)] - l20 * a[(2, 0)] - l21 * e21)?;
+    let y1 = b.y - l10 * b.x;
+    let y2 = b.z - l20 * b.x - l21 * y1;
+    let x2 = y2 / d2;
+    let x1 = y1 / d1 - l21 * x2;
+    let x0 = b.x / d0 - l10 * x1 - l20 * x2;
+    Some(Vector3::new(x0, x1, x2))
 }
 
 /// Time derivatives of the 12 states (state order, SI units per second).
@@ -310,9 +402,18 @@ pub fn angular_acceleration(omega: &Vector3<f64>, inputs: &Euler231Inputs) -> Ve
 /// Singular (non-finite) at the poles (cos lambda = 0), at psi = +-pi/2, for R = 0 or M = 0.
 /// Allocates nothing.
 pub fn derivatives(state: &Euler231State, inputs: &Euler231Inputs) -> [f64; STATE_LEN] {
-    let c_bv = state.dcm_body_from_v();
-    let c_be = c_bv * dcm_v_from_ecef(state.longitude, state.latitude);
-    let (sl, cl) = state.latitude.sin_cos();
+    derivatives_with_trig(state, &state.trig(), inputs)
+}
+
+/// [`derivatives`] with the state's sines and cosines `trig` (of [`Euler231State::trig`]).
+pub fn derivatives_with_trig(
+    state: &Euler231State,
+    trig: &StateTrig,
+    inputs: &Euler231Inputs,
+) -> [f64; STATE_LEN] {
+    let c_bv = trig.dcm_body_from_v();
+    let c_be = c_bv * trig.dcm_v_from_ecef();
+    let (sl, cl) = trig.latitude;
     let big_omega = inputs.omega_earth;
     let radius = state.radius;
     let v = state.v_rel_body;
@@ -333,9 +434,8 @@ pub fn derivatives(state: &Euler231State, inputs: &Euler231Inputs) -> [f64; STAT
 
     let domega = angular_acceleration(&omega, inputs);
 
-    let rel = omega - c_bv * omega_v_inertial(&v_v, radius, state.latitude, big_omega);
-    let (d_theta, d_psi, d_phi) =
-        euler231_rates(state.theta, state.psi, state.phi, rel.x, rel.y, rel.z);
+    let rel = omega - c_bv * omega_v_inertial_of(&v_v, radius, trig.latitude, big_omega);
+    let (d_theta, d_psi, d_phi) = euler231_rates_of(trig.psi, trig.phi, rel.x, rel.y, rel.z);
 
     [
         dv.x,
@@ -451,7 +551,7 @@ pub fn initial_state(ic: &InitialConditions) -> Euler231State {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attitude::{euler321_from_dcm, r2, vee};
+    use crate::attitude::{euler321_from_dcm, r1, r2, r3, vee};
 
     const WGS84_A: f64 = 6_378_137.0;
     const WGS84_F: f64 = 1.0 / 298.257_223_563;
@@ -460,6 +560,87 @@ mod tests {
     const FT: f64 = 0.3048;
 
     type X = [f64; STATE_LEN];
+
+    /// `b - a x` with each row's dot product compensated (error-free products by `mul_add`,
+    /// Neumaier sums): the residual of iterative refinement, accurate to about eps^2.
+    fn compensated_residual(a: &Matrix3<f64>, x: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| {
+            let (mut sum, mut carry) = (b[i], 0.0);
+            for j in 0..3 {
+                let p = -a[(i, j)] * x[j];
+                let p_error = (-a[(i, j)]).mul_add(x[j], -p);
+                let t = sum + p;
+                let z = t - sum;
+                carry += (sum - (t - z)) + (p - z) + p_error;
+                sum = t;
+            }
+            sum + carry
+        })
+    }
+
+    /// `solve_3x3` on inertia tensors (symmetric positive definite, principal moments 1 to 1e6
+    /// kg m^2 about random axes, condition number kappa up to 1e6) against the exact solution
+    /// (nalgebra's LU refined three times with compensated residuals): LU with partial pivoting
+    /// and LDL^T are both backward stable there, with forward errors of order kappa eps |x|
+    /// (LU measured 0.76 kappa eps |x| in the max norms), so the bound is 4 kappa eps |x|.
+    /// Matrices it hands to LU (not symmetric, not positive definite) give LU's bits.
+    #[test]
+    fn solve_3x3_is_accurate_to_round_off() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let norm = |m: &Matrix3<f64>| (0..3).map(|i| m.row(i).abs().sum()).fold(0.0, f64::max);
+        let bits = |v: Option<Vector3<f64>>| v.map(|v| v.map(f64::to_bits));
+        let mut worst = [0.0_f64; 2];
+        for _ in 0..20_000 {
+            let b = Vector3::from_fn(|_, _| uniform() * 1e3);
+            let axes = r1(3.0 * uniform()) * r2(3.0 * uniform()) * r3(3.0 * uniform());
+            let moments = Vector3::from_fn(|_, _| 10f64.powf(3.0 + 3.0 * uniform()));
+            let mut a = axes.transpose() * Matrix3::from_diagonal(&moments) * axes;
+            a = 0.5 * (a + a.transpose());
+            let lu = a.lu();
+            let x_lu = lu.solve(&b).expect("regular");
+            let mut exact = x_lu;
+            for _ in 0..3 {
+                exact += lu
+                    .solve(&compensated_residual(&a, &exact, &b))
+                    .expect("regular");
+            }
+            let kappa = norm(&a) * norm(&a.try_inverse().expect("regular"));
+            let scale = kappa * f64::EPSILON * exact.amax();
+            let x = solve_3x3(&a, &b).expect("regular");
+            worst[0] = worst[0].max((x - exact).amax() / scale);
+            worst[1] = worst[1].max((x_lu - exact).amax() / scale);
+            let general = Matrix3::from_fn(|_, _| uniform());
+            assert_eq!(bits(solve_3x3(&general, &b)), bits(general.lu().solve(&b)));
+            let indefinite = Matrix3::from_diagonal(&Vector3::new(1e7, -2e7, 3e7)) + a;
+            let indefinite = 0.5 * (indefinite + indefinite.transpose());
+            assert_eq!(
+                bits(solve_3x3(&indefinite, &b)),
+                bits(indefinite.lu().solve(&b))
+            );
+        }
+        println!(
+            "solve_3x3 (LDL^T) {:.3}, LU {:.3} kappa eps |x| at worst",
+            worst[0], worst[1]
+        );
+        assert!(worst[0] < 4.0, "{worst:?}");
+        assert_eq!(solve_3x3(&Matrix3::zeros(), &Vector3::x()), None);
+        let mut singular = Matrix3::identity();
+        singular.set_row(2, &(2.0 * singular.row(0)));
+        assert_eq!(solve_3x3(&singular, &Vector3::x()), None);
+        let nan = Matrix3::from_diagonal(&Vector3::new(f64::NAN, 1.0, 1.0));
+        assert!(solve_3x3(&nan, &Vector3::x()).is_none_or(|x| x.x.is_nan()));
+        let x = solve_3x3(
+            &Matrix3::from_diagonal(&Vector3::new(2.0, 4.0, 8.0)),
+            &Vector3::repeat(1.0),
+        );
+        assert_eq!(x, Some(Vector3::new(0.5, 0.25, 0.125)));
+    }
 
     fn rk4<F: Fn(f64, &X) -> X>(f: F, x0: X, t_end: f64, h: f64) -> X {
         let n = (t_end / h).round() as usize;

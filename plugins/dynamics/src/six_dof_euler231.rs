@@ -65,9 +65,7 @@ use rts_plugin_api::{
 
 use crate::attitude::euler231_from_dcm;
 use crate::common::{two_stages, EarthInputs};
-use crate::euler231_eom::{
-    self, dcm_body_from_ecef, dcm_ecef_from_eci, position_ecef, Euler231State, VariableMassMoments,
-};
+use crate::euler231_eom::{self, dcm_ecef_from_eci, Euler231State, VariableMassMoments};
 use crate::initial_conditions::{self, HandedOver, Initial, InitialInputs, Params, Poles, Start};
 use crate::six_dof_ports::{
     declare_rate_inertial_body, declare_rate_rel_earth_body, EcefOutputs, FlightInputs,
@@ -242,8 +240,9 @@ impl SixDofEuler231 {
         let t = io.scalar(self.earth.time);
         let omega_earth = io.scalar(self.earth.rotation_rate);
         let theta0 = io.scalar(self.earth.rotation_angle);
-        let c_be = dcm_body_from_ecef(&s);
-        let r = position_ecef(s.radius, s.longitude, s.latitude);
+        let trig = s.trig();
+        let c_be = trig.dcm_body_from_ecef();
+        let r = trig.position_ecef(s.radius);
         let v_rel = c_be.transpose() * s.v_rel_body;
         let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
         let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
@@ -259,14 +258,15 @@ impl SixDofEuler231 {
     /// Stage 1: the 12 state derivatives.
     fn state_derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let s = self.state_of(io);
-        if s.psi.cos().abs() < SINGULAR_COS_PSI {
+        let trig = s.trig();
+        if trig.psi.1.abs() < SINGULAR_COS_PSI {
             return Err(ModelError::domain(
                 "six_dof_euler231: 2-3-1 Euler angle psi reached +-90 deg (body x axis \
                  horizontal, pointing east or west), where the 2-3-1 angle rates are singular; \
                  fly this trajectory with the quaternion 6-DOF model",
             ));
         }
-        if s.latitude.cos() < POLE_COS_LATITUDE {
+        if trig.latitude.1 < POLE_COS_LATITUDE {
             return Err(ModelError::domain(
                 "six_dof_euler231: the vehicle is at a pole (geocentric latitude +-90 deg), \
                  where the spherical position coordinates are singular; use the quaternion \
@@ -285,7 +285,7 @@ impl SixDofEuler231 {
             io.scalar(self.earth.rotation_angle),
             self.variable_mass,
         )?;
-        let dx = euler231_eom::derivatives(&s, &inputs);
+        let dx = euler231_eom::derivatives_with_trig(&s, &trig, &inputs);
         if !dx.iter().all(|v| v.is_finite()) {
             return Err(ModelError::domain(
                 "six_dof_euler231: non-finite state derivative (singular `inertia`, or a \

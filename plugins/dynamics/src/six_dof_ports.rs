@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 use rts_plugin_api::{Declarer, Input, Io, ModelError, Output, State};
 
 use crate::common::{
-    declare_gravitation_ecef, declare_mass, from_row_major, positive_mass, row_major,
+    declare_gravitation_ecef, declare_mass, input_matrix3, input_vector3, positive_mass, row_major,
 };
 use crate::euler231_eom::{Euler231Inputs, VariableMassMoments};
 
@@ -180,12 +180,12 @@ impl FlightInputs {
     ) -> Result<Euler231Inputs, ModelError> {
         Ok(Euler231Inputs {
             mass: positive_mass(io, self.mass, kind)?,
-            inertia: from_row_major(&io.matrix3(self.inertia)),
-            inertia_rate: from_row_major(&io.matrix3(self.inertia_rate)),
-            exhaust_tensor: from_row_major(&io.matrix3(self.exhaust_tensor)),
-            force_body: Vector3::from(io.vector3(self.force_body)),
-            moment_body: Vector3::from(io.vector3(self.moment_body)),
-            gravitation_ecef: Vector3::from(io.vector3(self.gravitation_ecef)),
+            inertia: input_matrix3(io, self.inertia),
+            inertia_rate: input_matrix3(io, self.inertia_rate),
+            exhaust_tensor: input_matrix3(io, self.exhaust_tensor),
+            force_body: input_vector3(io, self.force_body),
+            moment_body: input_vector3(io, self.moment_body),
+            gravitation_ecef: input_vector3(io, self.gravitation_ecef),
             omega_earth,
             earth_rotation_angle,
             variable_mass,

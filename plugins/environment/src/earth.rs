@@ -20,7 +20,7 @@ use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Model, ModelError, Output,
 };
 
-use crate::geodesy::{dcm_ned_from_ecef, Ellipsoid};
+use crate::geodesy::Ellipsoid;
 use crate::gravity;
 use rts_plugin_api::params::Params;
 
@@ -264,7 +264,10 @@ impl Model for EarthModel {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let r = Vector3::from(io.vector3(self.position));
+        let r = match *io.input(self.position) {
+            [x, y, z, ..] => Vector3::new(x, y, z),
+            _ => Vector3::from(io.vector3(self.position)),
+        };
         if !(r.x.is_finite() && r.y.is_finite() && r.z.is_finite()) {
             return Err(ModelError::domain(
                 "position_ecef is not finite: no gravitation or geodetic coordinates",
@@ -282,8 +285,7 @@ impl Model for EarthModel {
             Figure::OblateJ2 => gravity::j2_ecef(gm, a, io.scalar(self.j2), &r),
             Figure::Sphere => gravity::point_mass_ecef(gm, &r),
         };
-        let geodetic = Ellipsoid { a, f }.ecef_to_geodetic(&r);
-        let c = dcm_ned_from_ecef(geodetic.latitude, geodetic.longitude);
+        let (geodetic, c) = Ellipsoid { a, f }.ecef_to_geodetic_ned(&r);
         io.set(self.gravitation, &[g.x, g.y, g.z]);
         io.set_scalar(self.altitude, geodetic.height);
         io.set_scalar(self.latitude, geodetic.latitude);
@@ -296,6 +298,7 @@ impl Model for EarthModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geodesy::dcm_ned_from_ecef;
     use crate::LIBRARY;
     use rts_plugin_api::decl::{PortRole, OUTPUT_ROLES, STATE_ROLES};
     use rts_plugin_api::instance::{Instance, StaticInstance};
@@ -400,7 +403,11 @@ mod tests {
             let out = evaluate(&inst, &input).unwrap();
             let g = gravity::j2_ecef(GM, A, J2, &r);
             let geo = ell.ecef_to_geodetic(&r);
-            let c = dcm_ned_from_ecef(geo.latitude, geo.longitude);
+            let (same_geo, c) = ell.ecef_to_geodetic_ned(&r);
+            assert_eq!(same_geo, geo);
+            // The DCM of the conversion's own ratios: sin_cos of the angles to round-off.
+            let c_of_angles = dcm_ned_from_ecef(geo.latitude, geo.longitude);
+            assert!((c - c_of_angles).amax() < 4e-16, "{c} vs {c_of_angles}");
             assert_eq!(out[0..3], [g.x, g.y, g.z]);
             assert_eq!(out[3], geo.height);
             assert_eq!(out[4], geo.latitude);

@@ -90,6 +90,45 @@ impl Ellipsoid {
     /// centre of an oblate ellipsoid maps to the north pole at height -b. Beyond 2a/epsilon
     /// (~6e22 m for the Earth) the Earth is treated as a point.
     pub fn ecef_to_geodetic(&self, r: &Vector3<f64>) -> Geodetic {
+        self.geodetic_and_trig(r).0
+    }
+
+    /// Geodetic coordinates of an ECEF position (m), as [`Ellipsoid::ecef_to_geodetic`], and the
+    /// rotation from ECEF to geodetic NED there ([`dcm_ned_from_ecef`] of them). Its sines and
+    /// cosines come from the ratios the conversion has already formed (the longitude's from
+    /// x/p, y/p, the latitude's from the normal's components off the equatorial plane and
+    /// the axis) rather than from sin_cos of the angles: equal to round-off (tested: entries
+    /// within 4e-16 of `dcm_ned_from_ecef`), one sin_cos for the whole matrix at most.
+    pub fn ecef_to_geodetic_ned(&self, r: &Vector3<f64>) -> (Geodetic, Matrix3<f64>) {
+        let (g, lat_trig) = self.geodetic_and_trig(r);
+        let p = r.x.hypot(r.y);
+        let (sin_lon, cos_lon) = if p > 0.0 && p.is_finite() {
+            (r.y / p, r.x / p)
+        } else {
+            g.longitude.sin_cos()
+        };
+        let (sin_lat, cos_lat) = lat_trig.unwrap_or_else(|| g.latitude.sin_cos());
+        (
+            g,
+            Matrix3::new(
+                -sin_lat * cos_lon,
+                -sin_lat * sin_lon,
+                cos_lat,
+                -sin_lon,
+                cos_lon,
+                0.0,
+                -cos_lat * cos_lon,
+                -cos_lat * sin_lon,
+                -sin_lat,
+            ),
+        )
+    }
+
+    /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`]
+    /// and, off the special cases (beyond 2a/epsilon, spheres, the equatorial plane inside the
+    /// evolute), the sine and cosine of the latitude, `None` in those cases.
+    #[inline]
+    fn geodetic_and_trig(&self, r: &Vector3<f64>) -> (Geodetic, Option<(f64, f64)>) {
         let (x, y, z) = (r.x, r.y, r.z);
         let p = x.hypot(y);
         let longitude = y.atan2(x);
@@ -100,6 +139,7 @@ impl Ellipsoid {
         let max_radius = 2.0 * self.a / f64::EPSILON;
 
         let (latitude, height);
+        let mut lat_trig = None;
         if dist > max_radius {
             latitude = (0.5 * z).atan2((0.5 * x).hypot(0.5 * y));
             height = dist;
@@ -123,7 +163,7 @@ impl Ellipsoid {
                 if disc >= 0.0 {
                     let mut t3 = s + r3;
                     t3 += if t3 < 0.0 { -disc.sqrt() } else { disc.sqrt() };
-                    let t = t3.cbrt();
+                    let t = cbrt(t3);
                     u += t + if t != 0.0 { r2 / t } else { 0.0 };
                 } else {
                     let ang = (-disc).sqrt().atan2(-(s + r3));
@@ -138,8 +178,14 @@ impl Ellipsoid {
                 } else {
                     (k - e2, k)
                 };
-                latitude = (z / k1).atan2(p / k2);
-                height = (1.0 - e2m / k1) * (k1 * p / k2).hypot(z);
+                // The normal's direction (p / k2, z / k1) scaled by k1 k2 > 0: no divisions.
+                let (off_axis, along_axis) = (k1 * p, k2 * z);
+                latitude = along_axis.atan2(off_axis);
+                let normal = (off_axis * off_axis + along_axis * along_axis).sqrt();
+                height = (k1 - e2m) * normal / (k1 * k2);
+                if normal > 0.0 && normal.is_finite() {
+                    lat_trig = Some((along_axis / normal, off_axis / normal));
+                }
             } else {
                 // On the equatorial plane inside the evolute (oblate), or on the axis (prolate).
                 let zz = (if self.f >= 0.0 { e4 - pp } else { pp } / e2m).sqrt();
@@ -148,12 +194,55 @@ impl Ellipsoid {
                 height = -self.a * if self.f >= 0.0 { e2m } else { 1.0 } * zz.hypot(xx) / e2.abs();
             }
         }
-        Geodetic {
-            latitude,
-            longitude,
-            height,
-        }
+        (
+            Geodetic {
+                latitude,
+                longitude,
+                height,
+            },
+            lat_trig,
+        )
     }
+}
+
+/// Cube root of `x` (any unit), within 0.667 ulp (not correctly rounded, unlike `f64::cbrt`
+/// of this toolchain, which is several times slower): FreeBSD's `s_cbrt.c` (Sun Microsystems
+/// 1993, Bruce D. Evans; also musl's): an estimate from the exponent bits, a polynomial to 23
+/// bits, rounding to 22 bits and one Newton step in double precision. NaN, infinities, zeros
+/// and subnormals as `f64::cbrt`.
+#[allow(clippy::excessive_precision)] // the polynomial's digits as published in s_cbrt.c
+fn cbrt(x: f64) -> f64 {
+    const B1: u32 = 715_094_163;
+    const B2: u32 = 696_219_795;
+    const P0: f64 = 1.875_951_824_271_770_096_43;
+    const P1: f64 = -1.884_979_795_433_771_698_75;
+    const P2: f64 = 1.621_429_720_105_354_466_140;
+    const P3: f64 = -0.758_397_934_778_766_047_437;
+    const P4: f64 = 0.145_996_192_886_612_446_982;
+
+    let bits = x.to_bits();
+    let mut hx = (bits >> 32) as u32 & 0x7fff_ffff;
+    if hx >= 0x7ff0_0000 {
+        return x + x;
+    }
+    if hx < 0x0010_0000 {
+        hx = ((x * f64::from_bits(0x4350_0000_0000_0000)).to_bits() >> 32) as u32 & 0x7fff_ffff;
+        if hx == 0 {
+            return x;
+        }
+        hx = hx / 3 + B2;
+    } else {
+        hx = hx / 3 + B1;
+    }
+    let mut t = f64::from_bits((bits & (1 << 63)) | (u64::from(hx) << 32));
+    let r = (t * t) * (t / x);
+    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
+    t = f64::from_bits((t.to_bits() + 0x8000_0000) & 0xffff_ffff_c000_0000);
+    let s = t * t;
+    let r = x / s;
+    let w = t + t;
+    let r = (r - t) / (w + r);
+    t + t * r
 }
 
 /// Geocentric latitude (rad) of an ECEF position (m): the angle of the position vector with the
@@ -248,6 +337,83 @@ mod tests {
             }
         }
         println!("round trip: worst |dlat| = {worst_lat:e} rad, worst |dh| = {worst_h:e} m");
+    }
+
+    /// Round trip geodetic -> ECEF -> geodetic on WGS-84 from -10 km to 40000 km, every 0.05
+    /// deg of latitude with the poles and the equator: the ECEF position itself is only known
+    /// to an ulp of |r| (1e-9 m at the surface, 7e-9 m at 40000 km), so the height is within
+    /// 4 eps |r| (measured 3.3 eps |r|, the same as the conversion's sin_cos version) and the
+    /// latitude within 1e-15 rad (measured 3.3e-16); the NED rotation of the conversion's
+    /// ratios is within 4e-16 of `dcm_ned_from_ecef` of the angles (measured 3.3e-16).
+    #[test]
+    fn round_trip_is_at_round_off_from_minus_10_km_to_40000_km() {
+        let e = WGS84;
+        let mut heights: Vec<f64> = vec![-1.0e4, -1.0, -1e-3, 0.0, 1e-3, 1.0, 4.0e5, 3.5786e7];
+        heights.extend((0..=40).map(|i| -1.0e4 + (4.0e7 + 1.0e4) * (i as f64 / 40.0).powi(3)));
+        let mut lats_deg: Vec<f64> = (0..=3600).map(|i| -90.0 + 0.05 * i as f64).collect();
+        lats_deg.extend([-89.999_999_9, 89.999_999_9, 1e-9, -1e-9, 1e-300]);
+        let (mut worst_lat, mut worst_h, mut worst_c) = (0.0_f64, 0.0_f64, 0.0_f64);
+        for &lat_deg in &lats_deg {
+            for lon_deg in [-180.0_f64, -97.3, 0.0, 37.5, 179.9] {
+                for &h in &heights {
+                    let (lat, lon) = (lat_deg.to_radians(), lon_deg.to_radians());
+                    let r = e.geodetic_to_ecef(lat, lon, h);
+                    let (g, c) = e.ecef_to_geodetic_ned(&r);
+                    assert_eq!(g, e.ecef_to_geodetic(&r));
+                    let dh = (g.height - h).abs() / (f64::EPSILON * r.norm());
+                    let dlat = (g.latitude - lat).abs();
+                    let dc = (c - dcm_ned_from_ecef(g.latitude, g.longitude)).amax();
+                    assert!(dh < 4.0, "lat {lat_deg} h {h}: dh {dh} eps |r|");
+                    assert!(dlat < 1e-15, "lat {lat_deg} h {h}: dlat {dlat:e}");
+                    assert!(dc < 4e-16, "lat {lat_deg} lon {lon_deg} h {h}: dC {dc:e}");
+                    worst_h = worst_h.max(dh);
+                    worst_lat = worst_lat.max(dlat);
+                    worst_c = worst_c.max(dc);
+                }
+            }
+        }
+        println!("worst dh {worst_h:.2} eps |r|, dlat {worst_lat:e} rad, dC {worst_c:e}");
+    }
+
+    /// The NED rotation on the axis (cos of the latitude exactly 0 there, where sin_cos of the
+    /// angle gives 6e-17) and at the centre.
+    #[test]
+    fn ned_rotation_on_the_axis() {
+        for r in [
+            Vector3::new(0.0, 0.0, 7.0e6),
+            Vector3::new(0.0, 0.0, -7.0e6),
+            Vector3::zeros(),
+        ] {
+            let (g, c) = WGS84.ecef_to_geodetic_ned(&r);
+            let c_of_angles = dcm_ned_from_ecef(g.latitude, g.longitude);
+            assert!(
+                (c - c_of_angles).amax() < 4e-16,
+                "{r:?}: {c} vs {c_of_angles}"
+            );
+        }
+    }
+
+    /// The FreeBSD cube root is within 0.667 ulp of the exact root, so within 1 ulp of the
+    /// correctly rounded `f64::cbrt`, over 1e-320 to 1e300 of both signs; special values as
+    /// `f64::cbrt`.
+    #[test]
+    fn cbrt_is_within_an_ulp() {
+        let mut x = 1e-320_f64;
+        while x < 1e300 {
+            for v in [x, -x, x * 1.234_567, -x * 7.654_321] {
+                let (got, want) = (cbrt(v), v.cbrt());
+                let ulp = f64::from_bits(want.abs().to_bits() + 1) - want.abs();
+                assert!(
+                    (got - want).abs() <= ulp,
+                    "cbrt({v:e}) = {got:e}, not {want:e}"
+                );
+            }
+            x *= 1.001_7;
+        }
+        for v in [0.0, -0.0, 1.0, -8.0, 27.0, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(cbrt(v).to_bits(), v.cbrt().to_bits(), "cbrt({v})");
+        }
+        assert!(cbrt(f64::NAN).is_nan());
     }
 
     #[test]

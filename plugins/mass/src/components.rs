@@ -212,59 +212,98 @@ struct Component {
     x_full: f64,
     /// CM station as the fraction tends to 0, m.
     x_empty: f64,
+    /// `x_full - x_empty`, m (the station's travel over the fraction; 0 for a fixed component).
+    dx: f64,
     /// Lateral offset, m, body axes.
     y: f64,
     z: f64,
-    /// Inertia about the component's own CM, full and empty, kg*m^2, body axes.
+    /// Inertia about the component's own CM when full (the inertia of a fixed component),
+    /// kg*m^2, body axes, row-major.
     j_full: [f64; 9],
+    /// Inertia about the component's own CM as the fraction tends to 0, kg*m^2, body axes.
     j_empty: [f64; 9],
+    /// `j_full - j_empty` element by element, kg*m^2 (0 for a fixed component).
+    dj: [f64; 9],
 }
 
-/// A component's properties and their rates at one instant.
+/// The station, mass and fraction of a component at one instant.
+#[derive(Clone, Copy)]
 struct Now {
+    /// Mass, kg.
     m: f64,
+    /// CM station, m.
     x: f64,
-    j: [f64; 9],
-    m_dot: f64,
-    x_dot: f64,
-    j_dot: [f64; 9],
+    /// Remaining fraction m / mass_full (1 for a fixed component).
+    phi: f64,
 }
+
+/// The rates of a component's mass and station at one instant (zero for a fixed component).
+#[derive(Clone, Copy)]
+struct Rates {
+    /// dm/dt, kg/s.
+    m_dot: f64,
+    /// dx/dt, m/s.
+    x_dot: f64,
+    /// dphi/dt, 1/s (the own inertia moves at `dj * phi_dot`).
+    phi_dot: f64,
+}
+
+/// The rates of a component that does not change.
+const NO_RATES: Rates = Rates {
+    m_dot: 0.0,
+    x_dot: 0.0,
+    phi_dot: 0.0,
+};
 
 impl Component {
-    /// The properties at propellant mass `raw` (kg, ignored for a fixed component) and flow
-    /// `flow` (kg/s, >= 0 leaving; rates are zero unless `rates`).
-    fn at(&self, raw: f64, flow: f64, rates: bool) -> Now {
+    /// Mass, station and fraction at propellant mass `raw` (kg, ignored for a fixed
+    /// component); the mass is held to `[0, mass_full]`.
+    #[inline]
+    fn at(&self, raw: f64) -> Now {
         match self.source {
             Source::Fixed(m) => Now {
                 m,
                 x: self.x_full,
-                j: self.j_full,
-                m_dot: 0.0,
-                x_dot: 0.0,
-                j_dot: [0.0; 9],
+                phi: 1.0,
             },
             Source::Propellant { mass_full, .. } => {
                 let m = raw.clamp(0.0, mass_full);
                 let phi = m / mass_full;
-                let x = self.x_empty + (self.x_full - self.x_empty) * phi;
-                let j = tensor::lerp(&self.j_empty, &self.j_full, phi);
-                let mut now = Now {
+                Now {
                     m,
-                    x,
-                    j,
-                    m_dot: 0.0,
-                    x_dot: 0.0,
-                    j_dot: [0.0; 9],
-                };
-                if rates {
-                    now.m_dot = held_rate(raw, -flow, mass_full);
-                    let phi_dot = now.m_dot / mass_full;
-                    now.x_dot = (self.x_full - self.x_empty) * phi_dot;
-                    for k in 0..9 {
-                        now.j_dot[k] = (self.j_full[k] - self.j_empty[k]) * phi_dot;
-                    }
+                    x: self.x_empty + self.dx * phi,
+                    phi,
                 }
-                now
+            }
+        }
+    }
+
+    /// The rates at propellant mass `raw` (kg) and flow `flow` (kg/s, >= 0 leaving); zero for
+    /// a fixed component and where the mass is held.
+    #[inline]
+    fn rates(&self, raw: f64, flow: f64) -> Rates {
+        match self.source {
+            Source::Fixed(_) => NO_RATES,
+            Source::Propellant { mass_full, .. } => {
+                let m_dot = held_rate(raw, -flow, mass_full);
+                let phi_dot = m_dot / mass_full;
+                Rates {
+                    m_dot,
+                    x_dot: self.dx * phi_dot,
+                    phi_dot,
+                }
+            }
+        }
+    }
+
+    /// The own inertia at fraction `phi` (kg*m^2, body axes): `j_empty + dj phi` element by
+    /// element for a propellant component, `j_full` for a fixed one.
+    #[inline]
+    fn own_inertia(&self, phi: f64) -> [f64; 9] {
+        match self.source {
+            Source::Fixed(_) => self.j_full,
+            Source::Propellant { .. } => {
+                std::array::from_fn(|k| self.j_empty[k] + self.dj[k] * phi)
             }
         }
     }
@@ -286,31 +325,23 @@ pub(crate) fn held_rate(v: f64, v_dot: f64, hi: f64) -> f64 {
     }
 }
 
-const ZERO9: [f64; 9] = [0.0; 9];
-
-/// Add component `c` at `n` to the first pass's sums: mass, mass moments (x, y, z), and their
-/// rates; d(m x)/dt = dm/dt x + m dx/dt (y, z fixed).
+/// Add a component of lateral offset `(y, z)` (m) at `n` with rates `d` to the first pass's
+/// sums: mass, mass moments (x, y, z), and their rates; d(m x)/dt = dm/dt x + m dx/dt (y, z
+/// fixed).
 #[inline]
-fn accumulate(sums: &mut [f64; 8], c: &Component, n: &Now) {
+fn accumulate(sums: &mut [f64; 8], y: f64, z: f64, n: Now, d: Rates) {
     sums[0] += n.m;
     sums[1] += n.m * n.x;
-    sums[2] += n.m * c.y;
-    sums[3] += n.m * c.z;
-    sums[4] += n.m_dot;
-    sums[5] += n.m_dot * n.x + n.m * n.x_dot;
-    sums[6] += n.m_dot * c.y;
-    sums[7] += n.m_dot * c.z;
+    sums[2] += n.m * y;
+    sums[3] += n.m * z;
+    sums[4] += d.m_dot;
+    sums[5] += d.m_dot * n.x + n.m * d.x_dot;
+    sums[6] += d.m_dot * y;
+    sums[7] += d.m_dot * z;
 }
 
-/// The composite at one instant.
-struct Composite {
-    mass: f64,
-    cm_station: f64,
-    inertia: [f64; 9],
-    mass_rate: f64,
-    cm_station_rate: f64,
-    inertia_rate: [f64; 9],
-}
+/// The off-diagonal pairs (a, b), a < b, of a 3x3 tensor as row-major indices (3a + b, 3b + a).
+const PAIRS: [(usize, usize, usize, usize); 3] = [(0, 1, 1, 3), (0, 2, 2, 6), (1, 2, 5, 7)];
 
 /// An instance of kind `component_mass`.
 pub struct ComponentMass {
@@ -325,6 +356,9 @@ pub struct ComponentMass {
     prefix_len: usize,
     /// Those sums ([`ComponentMass::fixed_prefix`]).
     prefix: [f64; 8],
+    /// Every own inertia (full and empty) is exactly symmetric, so that the composite and its
+    /// rate are too: only the upper triangle is summed and mirrored.
+    symmetric: bool,
 }
 
 const FIXED_FIELDS: &[&str] = &[
@@ -571,22 +605,31 @@ impl ComponentMass {
                     mass_full,
                 },
             };
+            let dj = std::array::from_fn(|k| c.j_full[k] - c.j_empty[k]);
             components.push(Component {
                 name: c.name,
                 source,
                 x_full: c.x_full,
                 x_empty: c.x_empty,
+                dx: c.x_full - c.x_empty,
                 y: c.y,
                 z: c.z,
                 j_full: c.j_full,
                 j_empty: c.j_empty,
+                dj,
             });
         }
         let (prefix_len, prefix) = Self::fixed_prefix(&components);
+        let symmetric = components.iter().all(|c| {
+            PAIRS
+                .iter()
+                .all(|&(_, _, k, kt)| c.j_full[k] == c.j_full[kt] && c.j_empty[k] == c.j_empty[kt])
+        });
         let model = ComponentMass {
             components,
             prefix_len,
             prefix,
+            symmetric,
             mass_out,
             cm_station_out,
             inertia_out,
@@ -595,19 +638,15 @@ impl ComponentMass {
             mass_rate_out,
         };
         for (fill, what) in [(1.0, "full"), (0.0, "empty")] {
-            let c = model.compose(
-                |c| match c.source {
-                    Source::Propellant { mass_full, .. } => (fill * mass_full, 0.0),
-                    Source::Fixed(_) => (0.0, 0.0),
-                },
-                false,
-            );
-            tensor::check(&c.inertia, true).map_err(|m| {
+            let (_, _, inertia) = model.compose(|c| match c.source {
+                Source::Propellant { mass_full, .. } => fill * mass_full,
+                Source::Fixed(_) => 0.0,
+            });
+            tensor::check(&inertia, true).map_err(|m| {
                 ModelError::parameter(format!(
                     "parameter `components`: the composite inertia about the CM with every \
-                     propellant component {what} is {:?} kg*m^2: {m} (point masses on one line \
-                     have no moment about it: give the components their own inertia)",
-                    c.inertia
+                     propellant component {what} is {inertia:?} kg*m^2: {m} (point masses on \
+                     one line have no moment about it: give the components their own inertia)"
                 ))
             })?;
         }
@@ -624,21 +663,95 @@ impl ComponentMass {
             .unwrap_or(components.len());
         let mut sums = [0.0; 8];
         for c in &components[..len] {
-            accumulate(&mut sums, c, &c.at(0.0, 0.0, false));
+            accumulate(&mut sums, c.y, c.z, c.at(0.0), NO_RATES);
         }
         (len, sums)
     }
 
-    /// The composite, with each component's propellant mass and flow from `values`. Without
-    /// `rates`: mass, CM station and inertia (the rates zero); with `rates`: mass, CM station
-    /// and the rates (the inertia left zero: stage 1 does not output it). The same
-    /// floating-point operations in the same order as composing everything; the sums over
-    /// the leading fixed components are precomputed ([`ComponentMass::fixed_prefix`]).
-    fn compose(&self, values: impl Fn(&Component) -> (f64, f64), rates: bool) -> Composite {
+    /// Mass (kg), CM station (m) and inertia about the CM (kg*m^2, body axes) with each
+    /// propellant component's mass from `mass_of` (kg). The same floating-point operations
+    /// in the same order as the sums written out in the module documentation: the sums over
+    /// the leading fixed components are precomputed ([`ComponentMass::fixed_prefix`]), the
+    /// term `m (delta rr - r_a r_b)` of an off-diagonal pair is formed once for both of its
+    /// elements, and with [`ComponentMass::symmetric`] the lower triangle is the mirror of
+    /// the upper one.
+    fn compose(&self, mass_of: impl Fn(&Component) -> f64) -> (f64, f64, [f64; 9]) {
+        if self.symmetric {
+            self.compose_inertia::<true>(mass_of)
+        } else {
+            self.compose_inertia::<false>(mass_of)
+        }
+    }
+
+    /// [`ComponentMass::compose`], summing only the upper triangle if `SYM`.
+    #[inline(always)]
+    fn compose_inertia<const SYM: bool>(
+        &self,
+        mass_of: impl Fn(&Component) -> f64,
+    ) -> (f64, f64, [f64; 9]) {
+        let [mut m_sum, mut mx, mut my, mut mz, ..] = self.prefix;
+        for c in &self.components[self.prefix_len..] {
+            let n = c.at(mass_of(c));
+            m_sum += n.m;
+            mx += n.m * n.x;
+            my += n.m * c.y;
+            mz += n.m * c.z;
+        }
+        let xc = mx / m_sum;
+        let yc = my / m_sum;
+        let zc = mz / m_sum;
+        let mut inertia = [0.0; 9];
+        for c in &self.components {
+            let n = c.at(mass_of(c));
+            let j = c.own_inertia(n.phi);
+            let m = n.m;
+            let r = [-(n.x - xc), c.y - yc, c.z - zc];
+            let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            for (a, &ra) in r.iter().enumerate() {
+                let k = 4 * a;
+                inertia[k] += j[k] + m * (rr - ra * ra);
+            }
+            for (a, b, k, kt) in PAIRS {
+                let ms = m * (0.0 * rr - r[a] * r[b]);
+                inertia[k] += j[k] + ms;
+                if !SYM {
+                    inertia[kt] += j[kt] + ms;
+                }
+            }
+        }
+        if SYM {
+            for (_, _, k, kt) in PAIRS {
+                inertia[kt] = inertia[k];
+            }
+        }
+        (m_sum, xc, inertia)
+    }
+
+    /// Mass rate (kg/s), CM station rate (m/s) and inertia rate (kg*m^2/s, body axes) with
+    /// each propellant component's mass and flow from `values` (kg, kg/s >= 0 leaving). The
+    /// same values as the sums written out in the module documentation, in the same order:
+    /// besides what [`ComponentMass::compose`] shares, the term of a fixed component (no
+    /// dm/dt, dx/dt or dJ/dt) is `m dS/dt` alone (`0 + 0 S` is +0 for a finite `S`, and a
+    /// sum started at +0 never becomes -0, so leaving it out changes no bit), and `dS/dt` of
+    /// an off-diagonal pair is formed once (it is `-(P + Q)` either way round).
+    fn compose_rates(&self, values: impl Fn(&Component) -> (f64, f64)) -> (f64, f64, [f64; 9]) {
+        if self.symmetric {
+            self.compose_rates_inner::<true>(values)
+        } else {
+            self.compose_rates_inner::<false>(values)
+        }
+    }
+
+    /// [`ComponentMass::compose_rates`], summing only the upper triangle if `SYM`.
+    #[inline(always)]
+    fn compose_rates_inner<const SYM: bool>(
+        &self,
+        values: impl Fn(&Component) -> (f64, f64),
+    ) -> (f64, f64, [f64; 9]) {
         let mut sums = self.prefix;
         for c in &self.components[self.prefix_len..] {
             let (raw, flow) = values(c);
-            accumulate(&mut sums, c, &c.at(raw, flow, rates));
+            accumulate(&mut sums, c.y, c.z, c.at(raw), c.rates(raw, flow));
         }
         let [m_sum, mx, my, mz, m_dot_sum, mx_dot, my_dot, mz_dot] = sums;
         let xc = mx / m_sum;
@@ -649,66 +762,58 @@ impl ComponentMass {
         let xc_dot = (mx_dot - m_dot_sum * xc) / m_sum;
         let yc_dot = (my_dot - m_dot_sum * yc) / m_sum;
         let zc_dot = (mz_dot - m_dot_sum * zc) / m_sum;
-        let mut inertia = [0.0; 9];
-        let mut inertia_rate = [0.0; 9];
+        // dr/dt of a component whose station does not move.
+        let rd_fixed = [-(0.0 - xc_dot), -yc_dot, -zc_dot];
+        let mut rate = [0.0; 9];
         for c in &self.components {
-            let fixed;
-            let now;
-            let n = match c.source {
-                // What `at` returns for a fixed component, without copying its tensors.
+            match c.source {
                 Source::Fixed(m) => {
-                    fixed = (m, c.x_full);
-                    None
+                    let r = [-(c.x_full - xc), c.y - yc, c.z - zc];
+                    let rd = rd_fixed;
+                    let r_rd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2];
+                    for a in 0..3 {
+                        rate[4 * a] += m * (2.0 * r_rd - rd[a] * r[a] - r[a] * rd[a]);
+                    }
+                    for (a, b, k, kt) in PAIRS {
+                        let msd = m * (0.0 * r_rd - rd[a] * r[b] - r[a] * rd[b]);
+                        rate[k] += msd;
+                        if !SYM {
+                            rate[kt] += msd;
+                        }
+                    }
                 }
                 Source::Propellant { .. } => {
                     let (raw, flow) = values(c);
-                    now = c.at(raw, flow, rates);
-                    fixed = (now.m, now.x);
-                    Some(&now)
-                }
-            };
-            let (m, x) = fixed;
-            let r = [-(x - xc), c.y - yc, c.z - zc];
-            let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-            if rates {
-                let (m_dot, x_dot, j_dot) = match n {
-                    Some(n) => (n.m_dot, n.x_dot, &n.j_dot),
-                    None => (0.0, 0.0, &ZERO9),
-                };
-                let rd = [-(x_dot - xc_dot), -yc_dot, -zc_dot];
-                let r_rd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2];
-                for a in 0..3 {
-                    for b in 0..3 {
-                        let k = 3 * a + b;
-                        let delta = if a == b { 1.0 } else { 0.0 };
-                        let s = delta * rr - r[a] * r[b];
-                        let s_dot = delta * 2.0 * r_rd - rd[a] * r[b] - r[a] * rd[b];
-                        inertia_rate[k] += j_dot[k] + m_dot * s + m * s_dot;
+                    let n = c.at(raw);
+                    let d = c.rates(raw, flow);
+                    let m = n.m;
+                    let r = [-(n.x - xc), c.y - yc, c.z - zc];
+                    let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+                    let rd = [-(d.x_dot - xc_dot), -yc_dot, -zc_dot];
+                    let r_rd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2];
+                    for a in 0..3 {
+                        let k = 4 * a;
+                        let s = rr - r[a] * r[a];
+                        let s_dot = 2.0 * r_rd - rd[a] * r[a] - r[a] * rd[a];
+                        rate[k] += c.dj[k] * d.phi_dot + d.m_dot * s + m * s_dot;
                     }
-                }
-            } else {
-                let j = match n {
-                    Some(n) => &n.j,
-                    None => &c.j_full,
-                };
-                for a in 0..3 {
-                    for b in 0..3 {
-                        let k = 3 * a + b;
-                        let delta = if a == b { 1.0 } else { 0.0 };
-                        let s = delta * rr - r[a] * r[b];
-                        inertia[k] += j[k] + m * s;
+                    for (a, b, k, kt) in PAIRS {
+                        let ms = d.m_dot * (0.0 * rr - r[a] * r[b]);
+                        let msd = m * (0.0 * r_rd - rd[a] * r[b] - r[a] * rd[b]);
+                        rate[k] += c.dj[k] * d.phi_dot + ms + msd;
+                        if !SYM {
+                            rate[kt] += c.dj[kt] * d.phi_dot + ms + msd;
+                        }
                     }
                 }
             }
         }
-        Composite {
-            mass: m_sum,
-            cm_station: xc,
-            inertia,
-            mass_rate: m_dot_sum,
-            cm_station_rate: xc_dot,
-            inertia_rate,
+        if SYM {
+            for (_, _, k, kt) in PAIRS {
+                rate[kt] = rate[k];
+            }
         }
+        (m_dot_sum, xc_dot, rate)
     }
 
     /// Refuse a propellant input above its component's `mass_full` (the motor holds more than
@@ -740,27 +845,25 @@ impl Model for ComponentMass {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let rates = io.stage() >= 1;
-        let c = self.compose(
-            |c| match c.source {
-                Source::Propellant {
-                    mass_in, flow_in, ..
-                } => (
-                    io.scalar(mass_in),
-                    if rates { io.scalar(flow_in) } else { 0.0 },
-                ),
-                Source::Fixed(_) => (0.0, 0.0),
-            },
-            rates,
-        );
-        if rates {
-            io.set(self.inertia_rate_out, &c.inertia_rate);
-            io.set_scalar(self.cm_station_rate_out, c.cm_station_rate);
-            io.set_scalar(self.mass_rate_out, c.mass_rate);
+        if io.stage() >= 1 {
+            let (mass_rate, cm_station_rate, inertia_rate) =
+                self.compose_rates(|c| match c.source {
+                    Source::Propellant {
+                        mass_in, flow_in, ..
+                    } => (io.scalar(mass_in), io.scalar(flow_in)),
+                    Source::Fixed(_) => (0.0, 0.0),
+                });
+            io.set(self.inertia_rate_out, &inertia_rate);
+            io.set_scalar(self.cm_station_rate_out, cm_station_rate);
+            io.set_scalar(self.mass_rate_out, mass_rate);
         } else {
-            io.set_scalar(self.mass_out, c.mass);
-            io.set_scalar(self.cm_station_out, c.cm_station);
-            io.set(self.inertia_out, &c.inertia);
+            let (mass, cm_station, inertia) = self.compose(|c| match c.source {
+                Source::Propellant { mass_in, .. } => io.scalar(mass_in),
+                Source::Fixed(_) => 0.0,
+            });
+            io.set_scalar(self.mass_out, mass);
+            io.set_scalar(self.cm_station_out, cm_station);
+            io.set(self.inertia_out, &inertia);
         }
         Ok(())
     }
@@ -1037,6 +1140,231 @@ mod tests {
                 e.message.contains("`tank`") && e.message.contains("`mass_full`"),
                 "{e}"
             );
+        }
+    }
+
+    /// A component as [`reference_composition`] reads it: `prop` names a propellant
+    /// component (mass `m` is then its mass_full, kg), stations m, offsets m, tensors kg*m^2.
+    struct RefComp {
+        prop: Option<&'static str>,
+        m: f64,
+        x_full: f64,
+        x_empty: f64,
+        y: f64,
+        z: f64,
+        j_full: [f64; 9],
+        j_empty: [f64; 9],
+    }
+
+    impl RefComp {
+        fn params(&self, k: usize) -> serde_json::Value {
+            match self.prop {
+                None => json!({"name": format!("c{k}"), "mass": self.m,
+                               "cm_station": self.x_full, "cm_offset": [self.y, self.z],
+                               "inertia": self.j_full}),
+                Some(name) => json!({"name": name, "propellant": true, "mass_full": self.m,
+                                     "cm_station_full": self.x_full,
+                                     "cm_station_empty": self.x_empty,
+                                     "cm_offset": [self.y, self.z],
+                                     "inertia_full": self.j_full,
+                                     "inertia_empty": self.j_empty}),
+            }
+        }
+    }
+
+    /// The composition as first written: every component's full 3x3 terms with the
+    /// Kronecker delta, every rate term (zeros included), the tensors interpolated from
+    /// j_full and j_empty, the differences formed at every call. `values` gives a propellant
+    /// component's (mass, flow). Returns (mass, cm_station, inertia, mass_rate,
+    /// cm_station_rate, inertia_rate).
+    fn reference_composition(
+        comps: &[RefComp],
+        values: impl Fn(&str) -> (f64, f64),
+    ) -> (f64, f64, [f64; 9], f64, f64, [f64; 9]) {
+        struct N {
+            m: f64,
+            x: f64,
+            j: [f64; 9],
+            m_dot: f64,
+            x_dot: f64,
+            j_dot: [f64; 9],
+        }
+        let at = |c: &RefComp| match c.prop {
+            None => N {
+                m: c.m,
+                x: c.x_full,
+                j: c.j_full,
+                m_dot: 0.0,
+                x_dot: 0.0,
+                j_dot: [0.0; 9],
+            },
+            Some(name) => {
+                let (raw, flow) = values(name);
+                let m = raw.clamp(0.0, c.m);
+                let phi = m / c.m;
+                let m_dot = held_rate(raw, -flow, c.m);
+                let phi_dot = m_dot / c.m;
+                let mut n = N {
+                    m,
+                    x: c.x_empty + (c.x_full - c.x_empty) * phi,
+                    j: tensor::lerp(&c.j_empty, &c.j_full, phi),
+                    m_dot,
+                    x_dot: (c.x_full - c.x_empty) * phi_dot,
+                    j_dot: [0.0; 9],
+                };
+                for k in 0..9 {
+                    n.j_dot[k] = (c.j_full[k] - c.j_empty[k]) * phi_dot;
+                }
+                n
+            }
+        };
+        let mut s = [0.0; 8];
+        for c in comps {
+            let n = at(c);
+            s[0] += n.m;
+            s[1] += n.m * n.x;
+            s[2] += n.m * c.y;
+            s[3] += n.m * c.z;
+            s[4] += n.m_dot;
+            s[5] += n.m_dot * n.x + n.m * n.x_dot;
+            s[6] += n.m_dot * c.y;
+            s[7] += n.m_dot * c.z;
+        }
+        let (xc, yc, zc) = (s[1] / s[0], s[2] / s[0], s[3] / s[0]);
+        let xc_dot = (s[5] - s[4] * xc) / s[0];
+        let yc_dot = (s[6] - s[4] * yc) / s[0];
+        let zc_dot = (s[7] - s[4] * zc) / s[0];
+        let mut inertia = [0.0; 9];
+        let mut rate = [0.0; 9];
+        for c in comps {
+            let n = at(c);
+            let r = [-(n.x - xc), c.y - yc, c.z - zc];
+            let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            let rd = [-(n.x_dot - xc_dot), -yc_dot, -zc_dot];
+            let r_rd = r[0] * rd[0] + r[1] * rd[1] + r[2] * rd[2];
+            for a in 0..3 {
+                for b in 0..3 {
+                    let k = 3 * a + b;
+                    let delta = if a == b { 1.0 } else { 0.0 };
+                    let sk = delta * rr - r[a] * r[b];
+                    let s_dot = delta * 2.0 * r_rd - rd[a] * r[b] - r[a] * rd[b];
+                    inertia[k] += n.j[k] + n.m * sk;
+                    rate[k] += n.j_dot[k] + n.m_dot * sk + n.m * s_dot;
+                }
+            }
+        }
+        (s[0], xc, inertia, s[4], xc_dot, rate)
+    }
+
+    /// The model's outputs equal the composition as first written bit for bit (the
+    /// precomputed sums, the shared off-diagonal terms, the mirrored triangle and the bare
+    /// `m dS/dt` of fixed components change no bit: see `compose` and `compose_rates`), for
+    /// a vehicle with exactly symmetric tensors (mirrored path) and one whose tensor is
+    /// symmetric only to 3e-16 relative (full path), with fixed components before, between
+    /// and after two propellant components, offsets, products of inertia, and propellant
+    /// masses from beyond empty to full at flows of either sign and zero.
+    #[test]
+    fn outputs_equal_the_composition_as_first_written_bit_for_bit() {
+        let sym = [8.0, 0.3, -0.2, 0.3, 300.0, 0.5, -0.2, 0.5, 304.0];
+        let mut asym = sym;
+        asym[3] = 0.3 + 1e-13;
+        for (structure, want_symmetric) in [(sym, true), (asym, false)] {
+            let comps = [
+                RefComp {
+                    prop: None,
+                    m: 150.0,
+                    x_full: 3.0,
+                    x_empty: 3.0,
+                    y: 0.02,
+                    z: -0.01,
+                    j_full: structure,
+                    j_empty: structure,
+                },
+                RefComp {
+                    prop: None,
+                    m: 1.5,
+                    x_full: 5.35,
+                    x_empty: 5.35,
+                    y: 0.0,
+                    z: 0.2785,
+                    j_full: tensor::diag([7.66e-4, 7.66e-4, 7.66e-4]),
+                    j_empty: tensor::diag([7.66e-4, 7.66e-4, 7.66e-4]),
+                },
+                RefComp {
+                    prop: Some("grain"),
+                    m: 500.0,
+                    x_full: 5.0,
+                    x_empty: 5.2,
+                    y: 0.0,
+                    z: 0.01,
+                    j_full: [25.0, 0.1, 0.0, 0.1, 420.0, 0.0, 0.0, 0.0, 421.0],
+                    j_empty: tensor::diag([1.0, 2.0, 2.0]),
+                },
+                RefComp {
+                    prop: None,
+                    m: 40.0,
+                    x_full: 0.8,
+                    x_empty: 0.8,
+                    y: 0.0,
+                    z: 0.0,
+                    j_full: tensor::diag([1.5, 6.0, 6.5]),
+                    j_empty: tensor::diag([1.5, 6.0, 6.5]),
+                },
+                RefComp {
+                    prop: Some("tank"),
+                    m: 80.0,
+                    x_full: 2.2,
+                    x_empty: 2.2,
+                    y: -0.05,
+                    z: 0.0,
+                    j_full: tensor::diag([2.0, 9.0, 9.0]),
+                    j_empty: [0.0; 9],
+                },
+            ];
+            let params: Vec<_> = comps.iter().enumerate().map(|(k, c)| c.params(k)).collect();
+            let inst = create(json!({ "components": params }));
+            let mut cases = 0;
+            for g in [-0.5, 0.0, 1e-3, 137.25, 333.3, 499.999, 500.0] {
+                for t in [0.0, 12.5, 80.0] {
+                    for (gf, tf) in [(40.0, 3.0), (0.0, 0.0), (-2.0, 1.0)] {
+                        let io = inputs(
+                            &inst,
+                            &[
+                                ("grain_mass", g),
+                                ("grain_flow", gf),
+                                ("tank_mass", t),
+                                ("tank_flow", tf),
+                            ],
+                        );
+                        let out = evaluate(&inst, 0.0, &io).unwrap();
+                        let want = reference_composition(&comps, |name| match name {
+                            "grain" => (g, gf),
+                            _ => (t, tf),
+                        });
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        let ctx = format!("grain {g} kg at {gf} kg/s, tank {t} kg at {tf} kg/s");
+                        assert_eq!(out.scalar("mass").to_bits(), want.0.to_bits(), "{ctx}");
+                        assert_eq!(
+                            out.scalar("cm_station").to_bits(),
+                            want.1.to_bits(),
+                            "{ctx}"
+                        );
+                        assert_eq!(bits(out.get("inertia")), bits(&want.2), "{ctx}");
+                        assert_eq!(out.scalar("mass_rate").to_bits(), want.3.to_bits(), "{ctx}");
+                        assert_eq!(
+                            out.scalar("cm_station_rate").to_bits(),
+                            want.4.to_bits(),
+                            "{ctx}"
+                        );
+                        assert_eq!(bits(out.get("inertia_rate")), bits(&want.5), "{ctx}");
+                        // The asymmetric structure makes the composite asymmetric too.
+                        let i = out.get("inertia");
+                        assert_eq!(i[1] == i[3], want_symmetric, "{ctx}");
+                        cases += 1;
+                    }
+                }
+            }
+            assert_eq!(cases, 63);
         }
     }
 

@@ -9,7 +9,7 @@
 //! `t > t_ign` inside `derivatives`. Disabling and re-enabling the instance does not restart
 //! the clock.
 
-use rts_plugin_api::{Declarer, Input, ModelError};
+use rts_plugin_api::{Declarer, Input, ModelError, Output};
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use serde_json::Value;
@@ -46,6 +46,17 @@ impl Clock {
         self.start
     }
 
+    /// Host time of the first of `points` (s since the start, sorted) after host time `t`
+    /// (s): `+inf` after the last or before the start. Compared in host time, so that a step
+    /// landing on a point moves on to the next.
+    pub fn next_point(&self, points: &[f64], t: f64) -> f64 {
+        let Some(t0) = self.start else {
+            return f64::INFINITY;
+        };
+        let k = points.partition_point(|&c| t0 + c <= t);
+        points.get(k).map_or(f64::INFINITY, |&c| t0 + c)
+    }
+
     /// Time since the start, s (allocation-free; the error path allocates its message).
     pub fn elapsed(&self, kind: &'static str, t: f64) -> Result<f64, ModelError> {
         match self.start {
@@ -55,6 +66,30 @@ impl Clock {
             ))),
         }
     }
+}
+
+/// Declare the breakpoint output `next_breakpoint`: the host time of the next point of the
+/// model's `tables` (their corners), s, `+inf` after the last.
+pub fn declare_breakpoint(d: &mut Declarer, tables: &str) -> Output {
+    d.port(
+        "next_breakpoint",
+        1,
+        "s",
+        "none",
+        &format!(
+            "host time of the next point of the {tables} after now (corners of the curve), s; \
+             +inf after the last: a breakpoint, the integrator ends steps there"
+        ),
+    )
+    .breakpoint()
+}
+
+/// The sorted, distinct abscissae of several tables (their corners).
+pub fn corners<'a>(abscissae: impl IntoIterator<Item = &'a [f64]>) -> Vec<f64> {
+    let mut all: Vec<f64> = abscissae.into_iter().flatten().copied().collect();
+    all.sort_by(f64::total_cmp);
+    all.dedup();
+    all
 }
 
 /// The domain error of a table evaluated before the clock's start.

@@ -150,14 +150,15 @@ mod tests {
     use serde_json::{json, Value};
 
     /// Output buffer layout: force 0..3, moment 3..6, exhaust 6..15, mass_flow 15, thrust 16,
-    /// burnout 17. Inputs: pressure, cm_station, time.
-    const N_OUT: usize = 18;
+    /// burnout 17, next_breakpoint 18. Inputs: pressure, cm_station, time.
+    const N_OUT: usize = 19;
     const FORCE: usize = 0;
     const MOMENT: usize = 3;
     const EXHAUST: usize = 6;
     const MDOT: usize = 15;
     const THRUST: usize = 16;
     const BURNOUT: usize = 17;
+    const BREAKPOINT: usize = 18;
 
     struct Eval {
         out: [f64; N_OUT],
@@ -230,6 +231,7 @@ mod tests {
                 s("mass_flow", Output, 1, "kg/s", "none"),
                 s("thrust", Output, 1, "N", "none"),
                 s("burnout", Event, 1, "s", "none"),
+                s("next_breakpoint", Breakpoint, 1, "s", "none"),
             ]
         );
         let decl = inst.declaration();
@@ -237,6 +239,26 @@ mod tests {
         // atol = 1e-6 of the initial propellant (tolerance: the rounding of 1e-6 * 10).
         assert!((decl.ports[0].atol - 1e-5).abs() < 1e-18);
         assert_eq!(decl.ports[9].direction, Some(Direction::Down));
+    }
+
+    /// The breakpoint output: the next point of the curve in host time, strictly after the
+    /// evaluation time (a step landing on a point moves on), +inf after the last.
+    #[test]
+    fn next_breakpoint_is_the_next_curve_point_in_host_time() {
+        let mut m = motor(json!({"thrust": plateau(), "propellant_mass": 10.0,
+                                 "thrust_station": 3.0}));
+        let t0 = 7.3;
+        let m0 = ignite(&mut m, t0);
+        for (t, want) in [
+            (t0, t0 + 0.5),
+            (t0 + 0.2, t0 + 0.5),
+            (t0 + 0.5, t0 + 2.5),
+            (t0 + 2.5, t0 + 3.0),
+            (t0 + 3.0, f64::INFINITY),
+            (t0 + 40.0, f64::INFINITY),
+        ] {
+            assert_eq!(eval(&m, t, 0.0, 0.0, m0).out[BREAKPOINT], want, "t = {t}");
+        }
     }
 
     /// F = F_vac - p A_e with F_vac = F_sl + p_ref A_e, against hand values. Tolerance 1e-9 N:

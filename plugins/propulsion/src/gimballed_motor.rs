@@ -283,10 +283,11 @@ mod tests {
     use serde_json::{json, Value};
 
     /// Core output layout (as fixed_motor): force 0..3, moment 3..6, exhaust 6..15,
-    /// mass_flow 15, thrust 16, burnout 17; then `deflection` 18..20 without an actuator.
+    /// mass_flow 15, thrust 16, burnout 17, next_breakpoint 18; then `deflection` 19..21
+    /// without an actuator.
     /// Inputs: pressure, cm_station, time, deflection_command[2]. States: propellant_mass,
     /// then `deflection`[2] with an actuator.
-    const N_CORE: usize = 18;
+    const N_CORE: usize = 19;
     const FORCE: usize = 0;
     const MOMENT: usize = 3;
     const THRUST: usize = 16;
@@ -373,6 +374,7 @@ mod tests {
             s("mass_flow", Output, 1, "kg/s", "none"),
             s("thrust", Output, 1, "N", "none"),
             s("burnout", Event, 1, "s", "none"),
+            s("next_breakpoint", Breakpoint, 1, "s", "none"),
             s("deflection_command", Input, 2, "rad", "body"),
         ];
         let direct = motor(base(json!({})));
@@ -384,9 +386,9 @@ mod tests {
         want.push(s("deflection", State, 2, "rad", "body"));
         assert_eq!(port_signature(&lag), want);
         let decl = lag.declaration();
-        assert_eq!(decl.ports[11].initial, vec![0.0, 0.0]);
+        assert_eq!(decl.ports[12].initial, vec![0.0, 0.0]);
         // atol 1e-8 of the 5 deg limit (tolerance: rounding of the product).
-        assert!((decl.ports[11].atol - 1e-8 * 5f64.to_radians()).abs() < 1e-22);
+        assert!((decl.ports[12].atol - 1e-8 * 5f64.to_radians()).abs() < 1e-22);
     }
 
     /// Side force and moment of a deflected nozzle against hand values. T = 1000 N, gimbal at

@@ -17,7 +17,8 @@ use rts_plugin_api::{
 use serde::Deserialize;
 
 use crate::common::{
-    before_start, cross, dot, finite, non_negative, positive, scalar_time_table, time_table, Clock,
+    before_start, corners, cross, declare_breakpoint, dot, finite, non_negative, positive,
+    scalar_time_table, time_table, Clock,
 };
 use crate::rasp;
 use crate::table::{AfterEnd, Table};
@@ -223,6 +224,9 @@ pub struct MotorCore {
     thrust_vac: Table,
     /// Mass flow vs time since ignition, kg/s.
     flow: Table,
+    /// `flow` is tabulated at the points of `thrust_vac` (the flow from the Isp or
+    /// proportional to the thrust): both are interpolated with one search.
+    shared_axis: bool,
     exit_area: f64,
     /// Unit thrust axis, body, with the misalignment (the neutral axis of a gimbal).
     direction: [f64; 3],
@@ -244,6 +248,10 @@ pub struct MotorCore {
     mass_flow_out: Output,
     thrust_out: Output,
     burnout_out: Output,
+    /// Breakpoint: host time of the next curve point, s.
+    breakpoint_out: Output,
+    /// The points of the thrust and flow curves, sorted, s since ignition.
+    corners: Vec<f64>,
 }
 
 impl MotorCore {
@@ -547,10 +555,15 @@ impl MotorCore {
         }
         .event(Direction::Down);
 
+        let breakpoint_out = declare_breakpoint(d, "thrust and flow curves");
+        let corners = corners([thrust_vac.x(), flow.x()]);
+
+        let shared_axis = thrust_vac.same_abscissae(&flow);
         Ok(MotorCore {
             kind,
             thrust_vac,
             flow,
+            shared_axis,
             exit_area,
             direction,
             thrust_station,
@@ -570,6 +583,8 @@ impl MotorCore {
             mass_flow_out,
             thrust_out,
             burnout_out,
+            breakpoint_out,
+            corners,
         })
     }
 
@@ -584,15 +599,22 @@ impl MotorCore {
     }
 
     /// Thrust, flow and geometry at the current inputs and state (allocation-free on success).
+    #[inline]
     pub fn evaluate(&self, io: &Io<'_>) -> Result<Operating, ModelError> {
         let kind = self.kind;
         let tau = self.clock.elapsed(kind, io.scalar(self.time))?;
         let m_p = io.state_scalar(self.propellant);
         let (f_vac, mdot) = if m_p > 0.0 {
-            (
-                self.thrust_vac.eval(tau).map_err(|_| before_start(kind))?,
-                self.flow.eval(tau).map_err(|_| before_start(kind))?,
-            )
+            if self.shared_axis {
+                self.thrust_vac
+                    .eval_pair(&self.flow, tau)
+                    .map_err(|_| before_start(kind))?
+            } else {
+                (
+                    self.thrust_vac.eval(tau).map_err(|_| before_start(kind))?,
+                    self.flow.eval(tau).map_err(|_| before_start(kind))?,
+                )
+            }
         } else {
             (0.0, 0.0)
         };
@@ -622,6 +644,7 @@ impl MotorCore {
 
     /// Write the core outputs for thrust along the unit vector `direction` (body): the
     /// contributions, `mass_flow`, `thrust`, `burnout` and the propellant derivative.
+    #[inline]
     pub fn write(&self, io: &mut Io<'_>, op: &Operating, direction: [f64; 3]) {
         let t = op.thrust;
         let force = [t * direction[0], t * direction[1], t * direction[2]];
@@ -641,5 +664,7 @@ impl MotorCore {
             },
         );
         io.set_derivative_scalar(self.propellant, -op.mass_flow);
+        let next = self.clock.next_point(&self.corners, io.scalar(self.time));
+        io.set_scalar(self.breakpoint_out, next);
     }
 }

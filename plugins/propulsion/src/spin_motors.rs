@@ -15,7 +15,7 @@ use rts_plugin_api::{
     ParamDoc,
 };
 
-use crate::common::{before_start, time_table, Clock};
+use crate::common::{before_start, declare_breakpoint, time_table, Clock};
 use crate::table::{AfterEnd, Table};
 
 const KIND: &str = "spin_motors";
@@ -46,6 +46,8 @@ pub struct SpinMotors {
     time: Input,
     moment_out: Output,
     burnout_out: Output,
+    /// Breakpoint: host time of the next torque-table point, s.
+    breakpoint_out: Output,
 }
 
 impl SpinMotors {
@@ -73,12 +75,14 @@ impl SpinMotors {
                  fires (down) at its end",
             )
             .event(Direction::Down);
+        let breakpoint_out = declare_breakpoint(d, "torque table");
         Ok(Box::new(SpinMotors {
             torque,
             clock: Clock::default(),
             time,
             moment_out,
             burnout_out,
+            breakpoint_out,
         }))
     }
 }
@@ -94,6 +98,8 @@ impl Model for SpinMotors {
         let l = self.torque.eval(tau).map_err(|_| before_start(KIND))?;
         io.set(self.moment_out, &[l, 0.0, 0.0]);
         io.set_scalar(self.burnout_out, self.torque.last_x() - tau);
+        let next = self.clock.next_point(self.torque.x(), io.scalar(self.time));
+        io.set_scalar(self.breakpoint_out, next);
         Ok(())
     }
 }
@@ -120,15 +126,15 @@ mod tests {
             stage: 0,
             inputs: &[10.0],
             states: &mut [],
-            outputs: &mut [0.0; 4],
+            outputs: &mut [0.0; 5],
             derivatives: &mut [],
         })
         .unwrap();
         inst
     }
 
-    fn eval(inst: &StaticInstance, t: f64) -> [f64; 4] {
-        let mut out = [f64::NAN; 4];
+    fn eval(inst: &StaticInstance, t: f64) -> [f64; 5] {
+        let mut out = [f64::NAN; 5];
         inst.derivatives(Buffers {
             time: t,
             stage: 0,
@@ -156,8 +162,18 @@ mod tests {
                 s("time", Input, 1, "s", "none"),
                 s("moment_body", Contribution, 3, "N*m", "body"),
                 s("burnout", Event, 1, "s", "none"),
+                s("next_breakpoint", Breakpoint, 1, "s", "none"),
             ]
         );
+        // started at 10 s: the table's points 0, 0.1, 0.5, 0.6 s later, strictly after now
+        for (t, want) in [
+            (10.0, 10.1),
+            (10.1, 10.5),
+            (10.55, 10.6),
+            (10.6, f64::INFINITY),
+        ] {
+            assert_eq!(eval(&spin(), t)[4], want, "t = {t}");
+        }
     }
 
     /// The torque table against the time since first enabled (10 s here). Tolerance 1e-12
@@ -205,7 +221,7 @@ mod tests {
                 stage: 0,
                 inputs: &[9.0],
                 states: &mut [],
-                outputs: &mut [0.0; 4],
+                outputs: &mut [0.0; 5],
                 derivatives: &mut [],
             })
             .unwrap_err();

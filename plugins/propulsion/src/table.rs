@@ -147,6 +147,39 @@ impl Table {
         })
     }
 
+    /// Whether `other` has the same abscissae, so that [`Table::eval_pair`] applies.
+    pub fn same_abscissae(&self, other: &Table) -> bool {
+        self.x == other.x
+    }
+
+    /// The interpolated values of this table and of `other` at `x`, with one search
+    /// (allocation-free): bit for bit `(self.eval(x), other.eval(x))`. `other` must have the
+    /// same abscissae ([`Table::same_abscissae`]); if it has not, the result is that of two
+    /// searches.
+    pub fn eval_pair(&self, other: &Table, x: f64) -> Result<(f64, f64), BeforeStart> {
+        if other.y.len() != self.y.len() {
+            return Ok((self.eval(x)?, other.eval(x)?));
+        }
+        if x.is_nan() || x < self.x[0] {
+            return Err(BeforeStart);
+        }
+        Ok(match locate(&self.x, x) {
+            Some((i, w)) => (
+                self.y[i] + w * (self.y[i + 1] - self.y[i]),
+                other.y[i] + w * (other.y[i + 1] - other.y[i]),
+            ),
+            None => (self.after_last(), other.after_last()),
+        })
+    }
+
+    /// The value after the last point.
+    fn after_last(&self) -> f64 {
+        match self.after_end {
+            AfterEnd::Zero => 0.0,
+            AfterEnd::Hold => self.y[self.y.len() - 1],
+        }
+    }
+
     /// The same abscissae with every value mapped by `f`.
     pub fn map(&self, f: impl Fn(f64) -> f64) -> Result<Table, TableError> {
         Table::new(
@@ -247,6 +280,34 @@ mod tests {
         let h = Table::new(vec![0.0, 1.0], vec![1.0, 2.0], AfterEnd::Hold).unwrap();
         assert_eq!(h.eval(5.0), Ok(2.0));
         assert_eq!(h.eval(-0.5), Err(BeforeStart));
+    }
+
+    /// `eval_pair` is bit for bit two `eval`s (one search instead of two): on the points,
+    /// between them, after the end under either policy, and the same error before the start;
+    /// with other abscissae it falls back to two searches.
+    #[test]
+    fn eval_pair_equals_two_evaluations_bit_for_bit() {
+        let x = vec![0.0, 0.1, 1.4, 1.5, 3.0];
+        let a = Table::new(
+            x.clone(),
+            vec![0.0, 600.0, 600.0, 10.0, 0.0],
+            AfterEnd::Zero,
+        )
+        .unwrap();
+        let b = Table::new(x.clone(), vec![0.0, 1.1, 2.3, 0.7, 0.2], AfterEnd::Hold).unwrap();
+        assert!(a.same_abscissae(&b));
+        let mut ts: Vec<f64> = (0..300).map(|k| -0.05 + 0.0123 * k as f64).collect();
+        ts.extend(&x);
+        ts.extend([f64::NAN, f64::INFINITY, -1e-300]);
+        let bits = |r: Result<f64, BeforeStart>| r.map(f64::to_bits);
+        for t in ts {
+            let got = a.eval_pair(&b, t).map(|(p, q)| (p.to_bits(), q.to_bits()));
+            let want = bits(a.eval(t)).and_then(|p| Ok((p, bits(b.eval(t))?)));
+            assert_eq!(got, want, "t = {t}");
+        }
+        let c = Table::new(vec![0.0, 2.0], vec![1.0, 3.0], AfterEnd::Zero).unwrap();
+        assert!(!a.same_abscissae(&c));
+        assert_eq!(a.eval_pair(&c, 1.45), Ok((a.eval(1.45).unwrap(), 2.45)));
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! | `nan_after`    | output `value` (renamable)                             | a constant that turns NaN once t >= time |
 //! | `domain_above` | input `value` (renamable), output `margin`             | margin = bound - value; a domain error when value > bound |
 //! | `constant_force` | contribution `force_body` (3, N, body)               | force_body + force_rate_body * t (rate default 0) |
+//! | `step_rate`    | input `time`, state `x`; breakpoint `next_breakpoint`  | dx/dt jumps to rates[k] at times[k] after the first enable (piecewise-linear x) |
 //! | `launch_velocity` | output `launch_velocity_rel_ecef` (3, m/s, ecef; renamable) | flat-Earth launch velocity from speed, elevation and azimuth |
 //!
 //! Port names, units, frames and sizes are parameters, so that a flight model can provoke
@@ -25,6 +26,7 @@ pub mod gain;
 pub mod launch_velocity;
 pub mod sample_hold;
 mod shape;
+pub mod step_rate;
 
 use rts_plugin_api::Library;
 
@@ -42,6 +44,7 @@ pub static LIBRARY: Library = Library {
         sample_hold::SAMPLE_HOLD,
         constant_force::CONSTANT_FORCE,
         launch_velocity::LAUNCH_VELOCITY,
+        step_rate::STEP_RATE,
     ],
 };
 
