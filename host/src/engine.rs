@@ -35,6 +35,55 @@ pub struct Evaluator {
     current_phase: usize,
     /// The state derivatives of that evaluation.
     last_dydt: Vec<f64>,
+    /// Per phase, what each pass calls and checks.
+    passes: Vec<PhasePasses>,
+}
+
+/// The nodes each pass of one phase runs, in call order, and the instances whose outputs and
+/// derivatives it checks for finiteness (enabled ones; the derivative pass only those the
+/// derivatives need).
+struct PhasePasses {
+    all: Vec<Node>,
+    derivatives: Vec<Node>,
+    rest: Vec<Node>,
+    checked_all: Vec<usize>,
+    checked_derivatives: Vec<usize>,
+}
+
+impl PhasePasses {
+    fn of(plan: &crate::wiring::PhasePlan) -> Self {
+        let pick = |needed: bool| -> Vec<Node> {
+            plan.order
+                .iter()
+                .zip(&plan.for_derivatives)
+                .filter(|(_, &d)| d == needed)
+                .map(|(&n, _)| n)
+                .collect()
+        };
+        let enabled = (0..plan.enabled.len()).filter(|&i| plan.enabled[i]);
+        PhasePasses {
+            all: plan.order.clone(),
+            derivatives: pick(true),
+            rest: pick(false),
+            checked_all: enabled.clone().collect(),
+            checked_derivatives: enabled.filter(|&i| plan.derivative_models[i]).collect(),
+        }
+    }
+
+    fn nodes(&self, pass: Pass) -> &[Node] {
+        match pass {
+            Pass::All | Pass::Initialise => &self.all,
+            Pass::Derivatives => &self.derivatives,
+            Pass::Rest => &self.rest,
+        }
+    }
+
+    fn checked(&self, pass: Pass) -> &[usize] {
+        match pass {
+            Pass::Derivatives => &self.checked_derivatives,
+            _ => &self.checked_all,
+        }
+    }
 }
 
 impl Evaluator {
@@ -43,6 +92,7 @@ impl Evaluator {
         let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
         let n = body.layouts.len();
         let n_states = body.n_states;
+        let passes = body.phases.iter().map(PhasePasses::of).collect();
         Evaluator {
             store: body.initial_store.clone(),
             body,
@@ -54,6 +104,7 @@ impl Evaluator {
             partial: false,
             current_phase: 0,
             last_dydt: vec![0.0; n_states],
+            passes,
         }
     }
 
@@ -208,15 +259,7 @@ impl Evaluator {
     fn run_nodes(&mut self, t: f64, dydt: &mut [f64], pass: Pass) -> Result<(), RunError> {
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
-        for (&node, &needed) in plan.order.iter().zip(&plan.for_derivatives) {
-            let run = match pass {
-                Pass::All | Pass::Initialise => true,
-                Pass::Derivatives => needed,
-                Pass::Rest => !needed,
-            };
-            if !run {
-                continue;
-            }
+        for &node in self.passes[self.phase].nodes(pass) {
             match node {
                 Node::Sum(a) => {
                     let acc = &self.body.accumulators[a];
@@ -277,15 +320,8 @@ impl Evaluator {
     }
 
     fn check_finite(&self, t: f64, dydt: &[f64], pass: Pass) -> Result<(), RunError> {
-        let plan = &self.body.phases[self.phase];
-        for (i, l) in self.body.layouts.iter().enumerate() {
-            let checked = match pass {
-                Pass::All | Pass::Initialise | Pass::Rest => true,
-                Pass::Derivatives => plan.derivative_models[i],
-            };
-            if !plan.enabled[i] || !checked {
-                continue;
-            }
+        for &i in self.passes[self.phase].checked(pass) {
+            let l = &self.body.layouts[i];
             let derivatives = l.y_offset..l.y_offset + l.n_states;
             if l.finite_outputs
                 .iter()

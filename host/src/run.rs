@@ -260,8 +260,11 @@ fn states_of(ev: &Evaluator) -> indexmap::IndexMap<String, Vec<f64>> {
 /// Provenance recorded in the summary: libraries with paths, versions and hashes, Earth
 /// constants, the launch epoch (null without one), integrator settings, CPU.
 pub fn provenance(p: &Prepared) -> serde_json::Value {
-    let libs: Vec<serde_json::Value> = p
-        .registry
+    provenance_of(&p.flight, &p.registry)
+}
+
+fn provenance_of(flight: &LoadedFlightModel, registry: &Registry) -> serde_json::Value {
+    let libs: Vec<serde_json::Value> = registry
         .libraries()
         .iter()
         .map(|l| {
@@ -274,10 +277,10 @@ pub fn provenance(p: &Prepared) -> serde_json::Value {
             })
         })
         .collect();
-    let i = &p.flight.model.integrator;
-    let e = &p.flight.model.earth;
+    let i = &flight.model.integrator;
+    let e = &flight.model.earth;
     serde_json::json!({
-        "flight_model": p.flight.path.display().to_string(),
+        "flight_model": flight.path.display().to_string(),
         "rts_version": env!("CARGO_PKG_VERSION"),
         "plugin_api_version": rts_plugin_api::API_VERSION,
         "libraries": libs,
@@ -285,7 +288,7 @@ pub fn provenance(p: &Prepared) -> serde_json::Value {
             "semi_major_axis": e.semi_major_axis, "flattening": e.flattening, "gm": e.gm,
             "j2": e.j2, "rotation_rate": e.rotation_rate,
         },
-        "epoch": p.flight.model.epoch.as_ref().map(|ep| serde_json::json!({
+        "epoch": flight.model.epoch.as_ref().map(|ep| serde_json::json!({
             "utc": ep.utc, "earth_rotation_angle": ep.earth_rotation_angle,
             "earth_rotation_angle_deg": ep.earth_rotation_angle.to_degrees(),
             "source": if ep.overridden { "earth_rotation_angle_deg" } else { "utc (UT1 = UTC)" },
@@ -323,7 +326,7 @@ pub fn run(prepared: Prepared, out_dir: &Path) -> Result<RunSummary, HostError> 
         message: e.to_string(),
     })?;
     let mut teardown = Teardown::empty();
-    let (summary, first_error) = fly_bodies(prepared, Some(out_dir), &mut teardown)?;
+    let (summary, first_error) = fly_bodies(prepared, Some(out_dir), &mut teardown, true)?;
     let summary_path = out_dir.join("summary.json");
     let text = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Output {
         path: summary_path.clone(),
@@ -343,7 +346,9 @@ pub fn run(prepared: Prepared, out_dir: &Path) -> Result<RunSummary, HostError> 
 /// body is recorded in its report (`status` `failed`, `error`), as in [`run`]; the extrema are
 /// those of the same output rows [`run`] would write.
 pub fn run_in_memory(prepared: Prepared) -> RunSummary {
-    run_in_memory_deferred(prepared).0
+    let (mut summary, teardown) = run_in_memory_deferred(prepared);
+    summary.provenance = teardown.provenance();
+    summary
 }
 
 /// What a flight leaves behind: the flight model, the wired bodies with their model
@@ -363,13 +368,23 @@ impl Teardown {
             _registry: None,
         }
     }
+
+    /// The provenance record of the flight (see [`provenance`]); `null` if the flight model
+    /// never got as far as flying.
+    pub fn provenance(&self) -> serde_json::Value {
+        match (&self._flight, &self._registry) {
+            (Some(flight), Some(registry)) => provenance_of(flight, registry),
+            _ => serde_json::Value::Null,
+        }
+    }
 }
 
 /// As [`run_in_memory`], handing back what the flight leaves behind instead of freeing it,
-/// for a caller that frees it later (outside a timed region, or on another thread).
+/// for a caller that frees it later (outside a timed region, or on another thread); the
+/// summary's provenance is left `null` (ask [`Teardown::provenance`]).
 pub fn run_in_memory_deferred(prepared: Prepared) -> (RunSummary, Teardown) {
     let mut teardown = Teardown::empty();
-    let summary = match fly_bodies(prepared, None, &mut teardown) {
+    let summary = match fly_bodies(prepared, None, &mut teardown, false) {
         Ok((summary, _)) => summary,
         // Without files there is no output error to stop on.
         Err(e) => RunSummary {
@@ -387,6 +402,7 @@ fn fly_bodies(
     prepared: Prepared,
     out_dir: Option<&Path>,
     teardown: &mut Teardown,
+    with_provenance: bool,
 ) -> Result<(RunSummary, Option<RunError>), HostError> {
     let Prepared {
         flight,
@@ -418,14 +434,13 @@ fn fly_bodies(
     }
     // After the flight: the libraries' hashes were computed meanwhile in the background.
     let name = flight.model.name.clone();
-    let done = Prepared {
-        flight,
-        registry,
-        bodies: Vec::new(),
+    let provenance = if with_provenance {
+        provenance_of(&flight, &registry)
+    } else {
+        serde_json::Value::Null
     };
-    let provenance = provenance(&done);
-    teardown._flight = Some(done.flight);
-    teardown._registry = Some(done.registry);
+    teardown._flight = Some(flight);
+    teardown._registry = Some(registry);
     let summary = RunSummary {
         name,
         provenance,

@@ -525,8 +525,9 @@ impl Campaign {
                         .join("; ")
                 )
             })?;
+        // The runs' rows need no provenance record (the campaign records its own).
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run::run_in_memory(prepared)
+            run::run_in_memory_deferred(prepared).0
         }))
         .map_err(|p| {
             let msg = p
