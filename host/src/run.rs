@@ -355,24 +355,26 @@ pub fn run_in_memory(prepared: Prepared) -> RunSummary {
 /// instances, and the plugin libraries. Dropping it frees the instances, then unloads the
 /// libraries.
 pub struct Teardown {
-    _evaluators: Vec<Evaluator>,
-    _flight: Option<LoadedFlightModel>,
-    _registry: Option<Registry>,
+    /// Held only to be dropped first: the instances go before their libraries.
+    #[allow(dead_code)]
+    evaluators: Vec<Evaluator>,
+    flight: Option<LoadedFlightModel>,
+    registry: Option<Registry>,
 }
 
 impl Teardown {
     fn empty() -> Self {
         Teardown {
-            _evaluators: Vec::new(),
-            _flight: None,
-            _registry: None,
+            evaluators: Vec::new(),
+            flight: None,
+            registry: None,
         }
     }
 
     /// The provenance record of the flight (see [`provenance`]); `null` if the flight model
     /// never got as far as flying.
     pub fn provenance(&self) -> serde_json::Value {
-        match (&self._flight, &self._registry) {
+        match (&self.flight, &self.registry) {
             (Some(flight), Some(registry)) => provenance_of(flight, registry),
             _ => serde_json::Value::Null,
         }
@@ -426,7 +428,7 @@ fn fly_bodies(
         let csv_path = out_dir.map(|d| d.join(format!("{}.csv", body.name)));
         let (report, error, ev) =
             run_body(&flight, body, &columns, csv_path.as_deref(), t0, &copies)?;
-        teardown._evaluators.push(ev);
+        teardown.evaluators.push(ev);
         reports.push(report);
         if first_error.is_none() {
             first_error = error;
@@ -439,8 +441,8 @@ fn fly_bodies(
     } else {
         serde_json::Value::Null
     };
-    teardown._flight = Some(flight);
-    teardown._registry = Some(registry);
+    teardown.flight = Some(flight);
+    teardown.registry = Some(registry);
     let summary = RunSummary {
         name,
         provenance,
@@ -1192,10 +1194,7 @@ fn fly(
                 if write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, true)? {
                     ev.evaluate(t_new, y, dydt)?;
                 }
-                if t_new == next_break {
-                    restart = true;
-                    resume_h = Some(stepper.next_h());
-                }
+                // The update may have moved a model's next breakpoint.
                 next_break = ev.next_breakpoint(t_new)?;
             }
         }
