@@ -54,6 +54,7 @@ use rts_host::engine::Evaluator;
 use rts_host::loader::{library_file_name, LoadedLibrary, PluginPath, Registry};
 use rts_host::run::{prepare, run, run_in_memory, run_in_memory_deferred, Prepared, RunSummary};
 use rts_host::wiring::Node;
+use rts_plugin_api::ffi::read_plugin_allocations;
 use rts_plugin_api::Library;
 use sha2::Digest;
 
@@ -922,6 +923,129 @@ fn with_tolerance(mut p: Prepared, rtol: f64, scale_atol: bool) -> Prepared {
     p
 }
 
+/// The cases whose allocations are counted inside the plugin libraries.
+const PLUGIN_ALLOCATION_CASES: &[&str] = &[
+    "flight-models/nesc/case02_tumbling_brick.json",
+    "flight-models/nesc/case06_sphere_ellipsoidal.json",
+    "flight-models/nesc/case08_sphere_wind_shear.json",
+    "flight-models/vlm1/vlm1.json",
+    "flight-models/vsb30/vsb30.json",
+];
+
+/// `RTS_BENCH_PLUGIN_ALLOCATIONS=<folder>`: the plugin libraries of that folder, built with
+/// rts-plugin-api's `count-allocations` feature, count their own heap allocations; fly each
+/// case in memory at its tolerances and at tolerances / 10 (more steps, the same rows and
+/// events) and print, per library, its allocations during each flight. Equal counts mean no
+/// allocation per step inside the plugins; 1000 evaluations of the first body after the first
+/// must allocate nothing either.
+fn plugin_allocations(dir: &Path) -> Result<()> {
+    let bench = Bench {
+        root: workspace_root(),
+        plugins: PluginPath {
+            dirs: vec![dir.to_path_buf()],
+        },
+        scratch: std::env::temp_dir(),
+        repeats: 1,
+    };
+    println!(
+        "Heap allocations counted inside the plugin libraries of {} (their own allocators), \
+         while the models are created (proof that the counters run), per flight in memory at \
+         the model's tolerances / at tolerances / 10 (steps), and over 1000 evaluations after \
+         the first",
+        dir.display()
+    );
+    for case in PLUGIN_ALLOCATION_CASES {
+        let libraries: Vec<(String, PathBuf)> = bench
+            .flight(case)?
+            .model
+            .plugins
+            .iter()
+            .map(|n| (n.clone(), dir.join(library_file_name(n))))
+            .collect();
+        let counts = || -> Result<Vec<u64>> {
+            libraries
+                .iter()
+                .map(|(name, path)| {
+                    read_plugin_allocations(path)?.with_context(|| {
+                        format!(
+                            "{}: library `{name}` does not count its allocations (build it \
+                             with --features rts-plugin-api/count-allocations)",
+                            path.display()
+                        )
+                    })
+                })
+                .collect()
+        };
+        let mut per_flight = Vec::new();
+        let mut creating = Vec::new();
+        for k in 0..2 {
+            let before_create = counts()?;
+            let mut p = bench.prepared(case, Linking::Dynamic)?;
+            creating = counts()?
+                .iter()
+                .zip(&before_create)
+                .map(|(a, b)| a - b)
+                .collect();
+            if k == 1 {
+                let rtol = p.flight.model.integrator.rtol.unwrap_or(1e-6);
+                p = with_tolerance(p, rtol / 10.0, true);
+            }
+            let before = counts()?;
+            let (summary, teardown) = run_in_memory_deferred(p);
+            let after = counts()?;
+            drop(teardown);
+            if let Some(b) = summary.bodies.iter().find(|b| b.status != "completed") {
+                bail!("{case}: body {} {}", b.body, b.status);
+            }
+            let steps: u64 = summary.bodies.iter().map(|b| b.stats.steps).sum();
+            let allocs: Vec<u64> = after.iter().zip(&before).map(|(a, b)| a - b).collect();
+            per_flight.push((allocs, steps));
+        }
+        let Prepared {
+            flight,
+            registry,
+            bodies,
+        } = bench.prepared(case, Linking::Dynamic)?;
+        let (body, _) = bodies.into_iter().next().context("no body")?;
+        let mut ev = Evaluator::new(body);
+        let n = ev.body.n_states;
+        let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
+        ev.states_from_store(&mut y);
+        let t = flight.model.start_time;
+        ev.initialise(t, &mut y, &mut dydt)?;
+        ev.evaluate(t, &y, &mut dydt)?;
+        let before = counts()?;
+        for _ in 0..1000 {
+            ev.evaluate(t, &y, &mut dydt)?;
+            ev.evaluate_derivatives(t, &y, &mut dydt)?;
+        }
+        let per_eval: Vec<u64> = counts()?.iter().zip(&before).map(|(a, b)| a - b).collect();
+        drop(ev);
+        drop(registry);
+        println!(
+            "{} ({} / {} steps):",
+            short_name(case),
+            per_flight[0].1,
+            per_flight[1].1
+        );
+        for (k, (name, _)) in libraries.iter().enumerate() {
+            let (a, b) = (per_flight[0].0[k], per_flight[1].0[k]);
+            println!(
+                "  {name:<14} creating the models {:>6}   flight {a:>6} / {b:>6}{}   1000 \
+                 evaluations: {}",
+                creating[k],
+                if a == b {
+                    "  (none per step)"
+                } else {
+                    "  PER-STEP ALLOCATIONS"
+                },
+                per_eval[k]
+            );
+        }
+    }
+    Ok(())
+}
+
 /// `RTS_BENCH_TIME_MODEL=<flight model>`: fly it in memory with the dynamic libraries
 /// (`RTS_BENCH_RTOL`: at that relative tolerance, every absolute tolerance scaled with it;
 /// `RTS_BENCH_INTERVAL`: with that output interval), `repeats` times, and print one JSON line:
@@ -1032,6 +1156,9 @@ fn main() -> Result<()> {
         Err(_) => 11,
     };
     let dir = plugin_dir()?;
+    if let Some(counting) = std::env::var_os("RTS_BENCH_PLUGIN_ALLOCATIONS") {
+        return plugin_allocations(Path::new(&counting));
+    }
     if let Ok(model) = std::env::var("RTS_BENCH_TIME_MODEL") {
         return time_model(&dir, &model, repeats);
     }

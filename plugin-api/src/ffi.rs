@@ -286,6 +286,13 @@ macro_rules! export_library {
             $crate::ffi::__create(&$library, req)
         }
 
+        /// Heap allocations of the calling thread inside this library, `u64::MAX` unless it
+        /// was built with rts-plugin-api's `count-allocations` feature.
+        #[no_mangle]
+        pub extern "C" fn rts_plugin_allocations() -> u64 {
+            $crate::alloc_count::plugin_allocations()
+        }
+
         /// The abi_stable root module of this library.
         #[$crate::ffi::__abi_stable::export_root_module]
         pub fn __rts_root_module() -> $crate::ffi::PluginRootRef {
@@ -368,6 +375,26 @@ pub fn api_versions_compatible(a: &str, b: &str) -> bool {
         (Some((ma, na)), Some((mb, nb))) => ma == mb && (ma > 0 || na == nb),
         _ => a == b,
     }
+}
+
+/// The calling thread's heap allocations inside the plugin library at `path` so far (see
+/// [`crate::alloc_count`]): `None` when the library does not count (built without the
+/// `count-allocations` feature, or before the export existed).
+pub fn read_plugin_allocations(path: &Path) -> Result<Option<u64>, LoadError> {
+    // SAFETY: as in `read_api_version`; a library already loaded is not opened again.
+    let lib = unsafe { libloading::Library::new(path) }.map_err(|e| LoadError::Open {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    // SAFETY: the symbol, when present, is the `extern "C" fn() -> u64` that
+    // `export_library!` generates.
+    let count = unsafe {
+        lib.get::<extern "C" fn() -> u64>(b"rts_plugin_allocations\0")
+            .ok()
+            .map(|f| f())
+    };
+    std::mem::forget(lib);
+    Ok(count.filter(|&n| n != u64::MAX))
 }
 
 /// Read the plugin-api version a library was built against, without abi_stable.

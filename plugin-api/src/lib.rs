@@ -5,6 +5,7 @@
 //! [`ffi::DynLibrary`] or links them statically with [`instance::StaticInstance`]; both are
 //! driven through [`instance::Instance`] with the same buffers.
 
+pub mod alloc_count;
 pub mod decl;
 pub mod error;
 pub mod ffi;
