@@ -16,7 +16,9 @@ use rts_plugin_api::{
     ParamDoc,
 };
 
-use crate::common::{before_start, vector_time_table, AfterEndParam, Clock};
+use crate::common::{
+    before_start, corners, declare_breakpoint, vector_time_table, AfterEndParam, Clock,
+};
 use crate::table::{AfterEnd, VectorTable};
 
 const KIND: &str = "force_moment_table";
@@ -66,6 +68,10 @@ pub struct ForceMomentTable {
     force_out: Output,
     moment_out: Output,
     end_out: Output,
+    /// Breakpoint: host time of the next point of either table, s.
+    breakpoint_out: Output,
+    /// The points of both tables, sorted, s since the first enable.
+    corners: Vec<f64>,
 }
 
 impl ForceMomentTable {
@@ -121,6 +127,8 @@ impl ForceMomentTable {
                  the end of the later table",
             )
             .event(Direction::Down);
+        let breakpoint_out = declare_breakpoint(d, "force and moment tables");
+        let corners = corners(force.iter().chain(&moment).map(VectorTable::x));
         Ok(Box::new(ForceMomentTable {
             force,
             moment,
@@ -130,6 +138,8 @@ impl ForceMomentTable {
             force_out,
             moment_out,
             end_out,
+            breakpoint_out,
+            corners,
         }))
     }
 }
@@ -154,6 +164,8 @@ impl Model for ForceMomentTable {
         io.set(self.force_out, &f);
         io.set(self.moment_out, &m);
         io.set_scalar(self.end_out, self.end - tau);
+        let next = self.clock.next_point(&self.corners, io.scalar(self.time));
+        io.set_scalar(self.breakpoint_out, next);
         Ok(())
     }
 }
@@ -175,15 +187,15 @@ mod tests {
             stage: 0,
             inputs: &[2.0],
             states: &mut [],
-            outputs: &mut [0.0; 7],
+            outputs: &mut [0.0; 8],
             derivatives: &mut [],
         })
         .unwrap();
         inst
     }
 
-    fn eval_at(inst: &StaticInstance, t: f64) -> [f64; 7] {
-        let mut out = [f64::NAN; 7];
+    fn eval_at(inst: &StaticInstance, t: f64) -> [f64; 8] {
+        let mut out = [f64::NAN; 8];
         inst.derivatives(Buffers {
             time: t,
             stage: 0,
@@ -220,8 +232,20 @@ mod tests {
                 s("force_body", Contribution, 3, "N", "body"),
                 s("moment_body", Contribution, 3, "N*m", "body"),
                 s("end", Event, 1, "s", "none"),
+                s("next_breakpoint", Breakpoint, 1, "s", "none"),
             ]
         );
+        // started at 2 s: the points 0, 1, 2 (force) and 0, 4 (moment) s later
+        let inst = started(tables());
+        for (t, want) in [
+            (2.0, 3.0),
+            (2.5, 3.0),
+            (3.0, 4.0),
+            (4.0, 6.0),
+            (6.0, f64::INFINITY),
+        ] {
+            assert_eq!(eval_at(&inst, t)[7], want, "t = {t}");
+        }
     }
 
     /// Interpolation against hand values (binary-exact times and values: exact results).

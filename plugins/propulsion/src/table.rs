@@ -218,6 +218,11 @@ impl VectorTable {
         Ok(VectorTable { x, y, after_end })
     }
 
+    /// The abscissae.
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
     /// The first abscissa.
     pub fn first_x(&self) -> f64 {
         self.x[0]
