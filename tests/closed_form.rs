@@ -20,6 +20,8 @@
 //! exactly there, and summary.json records every state at each phase end).
 #![allow(clippy::unwrap_used)]
 
+use rts_tests::col as column;
+use rts_tests::{event_state as state, load_fixture as load, phase_event as event};
 use rts_tests::{
     expect_exit, fixture, fly_model, plugin_dir, plugin_library, read_summary, run_rts,
 };
@@ -29,11 +31,6 @@ use serde_json::Value;
 /// The default `g0` of `fixed_motor` (standard gravity), m/s^2.
 const G0: f64 = 9.80665;
 
-fn load(name: &str) -> Value {
-    let path = fixture(name);
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
-
 /// Run the built host on `model` in a fresh folder; return the folder (kept alive while the
 /// caller reads it), the summary and the CSV time history of the body.
 fn run(model: &Value, label: &str) -> (TempDir, Value, Table) {
@@ -42,40 +39,8 @@ fn run(model: &Value, label: &str) -> (TempDir, Value, Table) {
     (flown.dir, summary, table)
 }
 
-/// The event record `phase:<phase>` of the first body.
-fn event<'a>(summary: &'a Value, phase: &str) -> &'a Value {
-    let name = format!("phase:{phase}");
-    summary["bodies"][0]["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == name.as_str())
-        .unwrap_or_else(|| panic!("no event {name} in {summary}"))
-}
-
 fn time(record: &Value) -> f64 {
     record["time"].as_f64().unwrap()
-}
-
-/// The values of state `name` (`instance.port`) in an event record.
-fn state(record: &Value, name: &str) -> Vec<f64> {
-    record["states"][name]
-        .as_array()
-        .unwrap_or_else(|| panic!("no state {name} in {record}"))
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect()
-}
-
-/// The index of the CSV column of variable `name` (`booster.thrust`, `motion.position_eci[2]`;
-/// the header adds ` [unit]`).
-fn column(table: &Table, name: &str) -> usize {
-    let prefix = format!("{name} [");
-    table
-        .headers
-        .iter()
-        .position(|h| h.starts_with(&prefix))
-        .unwrap_or_else(|| panic!("no column {name} in {:?}", table.headers))
 }
 
 fn param(model: &Value, instance: &str, key: &str) -> f64 {

@@ -18,15 +18,11 @@
 //!   over 20 s: below 0.2 deg).
 #![allow(clippy::unwrap_used)]
 
-use rts_tests::{fixture, fly_model, read_summary, Table, TempDir};
+use rts_tests::load_fixture as load;
+use rts_tests::{fly_model, read_summary, Table, TempDir};
 use serde_json::Value;
 
 const OMEGA: f64 = 7.292115e-5;
-
-fn load(name: &str) -> Value {
-    let path = fixture(name);
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
 
 /// Run the built host on `model`; the folder (kept alive) and the body's CSV.
 fn run(model: &Value, label: &str) -> (TempDir, Table) {

@@ -20,9 +20,8 @@
 
 use std::f64::consts::TAU;
 
-use rts_tests::{
-    expect_exit, fixture, fly_model, plugin_dir, plugin_library, run_rts, Table, TempDir,
-};
+use rts_tests::load_fixture as load;
+use rts_tests::{expect_exit, fly_model, plugin_dir, plugin_library, run_rts, Table, TempDir};
 use serde_json::Value;
 
 /// theta0 of 2026-12-14T12:00:00 UT1 (Tu = 9844 days), rad: 2 pi frac(0.7790572732640 +
@@ -31,10 +30,6 @@ const THETA0_2026_12_14: f64 = 4.587_213_657_674_192;
 
 /// WGS-84 rotation rate of the fixtures, rad/s.
 const OMEGA: f64 = 7.292_115e-5;
-
-fn load(name: &str) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(fixture(name)).unwrap()).unwrap()
-}
 
 /// Run the built host on `model` in a fresh folder; the folder (kept alive while the caller
 /// reads it), the summary and the CSV time history.

@@ -15,17 +15,13 @@
 //! by a loose sanity check. The states the summary records at the event are checked too.
 #![allow(clippy::unwrap_used)]
 
-use rts_tests::{fixture, fly_model};
+use rts_tests::fly_model;
+use rts_tests::load_fixture as load;
 use serde_json::Value;
 
 /// The relative tolerance the fixtures state, and the looser one flown for the report.
 const RTOL_TIGHT: f64 = 1e-11;
 const RTOL_LOOSE: f64 = 1e-8;
-
-fn load(name: &str) -> Value {
-    let path = fixture(name);
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
 
 /// What summary.json records of the apogee event.
 struct Apogee {

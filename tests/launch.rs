@@ -12,7 +12,8 @@
 #![allow(clippy::unwrap_used)]
 
 use rts_dynamics::euler231_eom::{self, Euler231State, STATE_LEN};
-use rts_tests::{fixture, fly_model, TempDir};
+use rts_tests::{event_state as values, load_fixture as load, phase_event as event};
+use rts_tests::{fly_model, TempDir};
 use serde_json::Value;
 
 type V3 = [f64; 3];
@@ -67,37 +68,12 @@ fn dcm_321(yaw: f64, pitch: f64, roll: f64) -> M3 {
     mul(&r1, &mul(&r2, &r3))
 }
 
-fn load(name: &str) -> Value {
-    let path = fixture(name);
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
-
 /// Write `model` into a fresh folder, run the built host on it, return the folder (kept
 /// alive) and the summary.
 fn run(model: &Value, label: &str) -> (TempDir, Value) {
     let flown = fly_model(model, label, 0);
     let summary = flown.summary();
     (flown.dir, summary)
-}
-
-/// The event record `phase:<phase>` of the first body.
-fn event<'a>(summary: &'a Value, phase: &str) -> &'a Value {
-    let name = format!("phase:{phase}");
-    summary["bodies"][0]["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == name.as_str())
-        .unwrap_or_else(|| panic!("no event {name} in {summary}"))
-}
-
-fn values(record: &Value, state: &str) -> Vec<f64> {
-    record["states"][state]
-        .as_array()
-        .unwrap_or_else(|| panic!("no state {state} in {record}"))
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect()
 }
 
 fn scalar(record: &Value, state: &str) -> f64 {

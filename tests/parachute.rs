@@ -17,13 +17,10 @@
 //! state.
 #![allow(clippy::unwrap_used)]
 
-use rts_tests::{fixture, fly_model, Table, TempDir};
+use rts_tests::col as column;
+use rts_tests::{event_state as state, load_fixture as load, phase_event as event};
+use rts_tests::{fly_model, Table, TempDir};
 use serde_json::Value;
-
-fn load(name: &str) -> Value {
-    let path = fixture(name);
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
 
 /// Run the built host on `model` in a fresh folder; return the folder (kept alive while the
 /// caller reads it), the summary and the CSV time history of the body.
@@ -31,37 +28,6 @@ fn run(model: &Value, label: &str) -> (TempDir, Value, Table) {
     let flown = fly_model(model, label, 0);
     let (summary, table) = (flown.summary(), flown.table("vehicle"));
     (flown.dir, summary, table)
-}
-
-/// The event record `phase:<phase>` of the first body.
-fn event<'a>(summary: &'a Value, phase: &str) -> &'a Value {
-    let name = format!("phase:{phase}");
-    summary["bodies"][0]["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == name.as_str())
-        .unwrap_or_else(|| panic!("no event {name} in {summary}"))
-}
-
-/// The values of state `name` (`instance.port`) in an event record.
-fn state(record: &Value, name: &str) -> Vec<f64> {
-    record["states"][name]
-        .as_array()
-        .unwrap_or_else(|| panic!("no state {name} in {record}"))
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect()
-}
-
-/// The index of the CSV column of variable `name` (the header adds ` [unit]`).
-fn column(table: &Table, name: &str) -> usize {
-    let prefix = format!("{name} [");
-    table
-        .headers
-        .iter()
-        .position(|h| h.starts_with(&prefix))
-        .unwrap_or_else(|| panic!("no column {name} in {:?}", table.headers))
 }
 
 fn num(v: &Value, what: &str) -> f64 {

@@ -369,3 +369,34 @@ pub fn row_at(t: &Table, time: f64) -> usize {
     );
     r
 }
+
+/// A flight-model fixture (`tests/fixtures/<name>`) as JSON, for a test to modify and fly.
+pub fn load_fixture(name: &str) -> serde_json::Value {
+    let path = fixture(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The event record `phase:<phase>` of the first body of a run's summary.
+pub fn phase_event<'a>(summary: &'a serde_json::Value, phase: &str) -> &'a serde_json::Value {
+    let name = format!("phase:{phase}");
+    summary["bodies"][0]["events"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no events in {summary}"))
+        .iter()
+        .find(|e| e["name"] == name.as_str())
+        .unwrap_or_else(|| panic!("no event {name} in {summary}"))
+}
+
+/// The values of state `name` (`instance.port`) in an event record.
+pub fn event_state(record: &serde_json::Value, name: &str) -> Vec<f64> {
+    record["states"][name]
+        .as_array()
+        .unwrap_or_else(|| panic!("no state {name} in {record}"))
+        .iter()
+        .map(|v| {
+            v.as_f64()
+                .unwrap_or_else(|| panic!("state {name}: {v} is not a number"))
+        })
+        .collect()
+}
