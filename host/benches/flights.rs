@@ -44,6 +44,8 @@
 //! flights are flown more often, until their dynamic runs add up to 0.3 s); a command-line word filters the cases by name (`cargo bench -p rts-host --bench flights --
 //! case02`).
 
+mod common;
+
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -102,29 +104,6 @@ const EVALS_PER_SAMPLE: u64 = 20_000;
 fn workspace_root() -> PathBuf {
     let host = Path::new(env!("CARGO_MANIFEST_DIR"));
     host.parent().map(Path::to_path_buf).unwrap_or_default()
-}
-
-/// `target/<profile>`: the parent of the folder of this executable (`target/<profile>/deps`),
-/// where `cargo build` puts the plugin libraries.
-fn plugin_dir() -> Result<PathBuf> {
-    let exe = std::env::current_exe().context("the bench executable has no path")?;
-    let mut dir = exe
-        .parent()
-        .context("the bench executable is in no folder")?
-        .to_path_buf();
-    if dir.file_name().is_some_and(|n| n == "deps") {
-        if let Some(p) = dir.parent() {
-            dir = p.to_path_buf();
-        }
-    }
-    let probe = dir.join(library_file_name("environment"));
-    if !probe.is_file() {
-        bail!(
-            "{} is missing: build the plugin libraries first (cargo build --release --workspace)",
-            probe.display()
-        );
-    }
-    Ok(dir)
 }
 
 /// The model crates linked into this binary, by the library name flight models give.
@@ -1155,7 +1134,7 @@ fn main() -> Result<()> {
             .with_context(|| format!("RTS_BENCH_REPEATS={v} is not a count"))?,
         Err(_) => 11,
     };
-    let dir = plugin_dir()?;
+    let dir = common::plugin_dir("environment")?;
     if let Some(counting) = std::env::var_os("RTS_BENCH_PLUGIN_ALLOCATIONS") {
         return plugin_allocations(Path::new(&counting));
     }

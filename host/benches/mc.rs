@@ -12,12 +12,14 @@
 //! campaign, statistics, KML and plots included) is its own. `RTS_MC_BENCH_RUNS` overrides the
 //! number of runs. The campaign folders go to a temporary folder, removed afterwards.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use rts_host::loader::{library_file_name, PluginPath};
+use rts_host::loader::PluginPath;
 use rts_host::mc::campaign::{self, Campaign, Options, ProgressMode, Shard};
 
 fn workspace_root() -> PathBuf {
@@ -25,28 +27,6 @@ fn workspace_root() -> PathBuf {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default()
-}
-
-/// `target/<profile>`, where `cargo build` puts the plugin libraries.
-fn plugin_dir() -> Result<PathBuf> {
-    let exe = std::env::current_exe().context("the bench executable has no path")?;
-    let mut dir = exe
-        .parent()
-        .context("the bench executable is in no folder")?
-        .to_path_buf();
-    if dir.file_name().is_some_and(|n| n == "deps") {
-        if let Some(p) = dir.parent() {
-            dir = p.to_path_buf();
-        }
-    }
-    let probe = dir.join(library_file_name("testkit"));
-    if !probe.is_file() {
-        bail!(
-            "{} is missing: build the plugin libraries first (cargo build --release --workspace)",
-            probe.display()
-        );
-    }
-    Ok(dir)
 }
 
 /// Peak resident set size of this process, kB (VmHWM), if the system reports it.
@@ -73,7 +53,7 @@ fn cpu_seconds() -> Option<f64> {
 /// Run one campaign in this process and print `threads runs seconds peak_kb`.
 fn child(threads: usize, runs: u64, out: &Path) -> Result<()> {
     let model = workspace_root().join("tests/fixtures/mc_ballistic.json");
-    let plugin_path = PluginPath::new(&[plugin_dir()?], None);
+    let plugin_path = PluginPath::new(&[common::plugin_dir("testkit")?], None);
     let c = Campaign::load(&model, &plugin_path)?;
     let start = Instant::now();
     let o = campaign::run(
