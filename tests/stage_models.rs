@@ -1,7 +1,8 @@
 //! The integrator's trial stages run only the models the state derivatives need
 //! (`integrator.stage_models` = `derivatives`, the default); the output models run at the
-//! points the host keeps. The time history, events and final states must be bitwise those of
-//! `stage_models` = `all`, where every model runs at every stage.
+//! points the host keeps, and output rows and the location of a phase's crossing evaluate
+//! only the models their values need. The time history, events and final states must be
+//! bitwise those of `stage_models` = `all`, where every model runs at every evaluation.
 
 #![allow(clippy::unwrap_used)]
 
@@ -78,6 +79,13 @@ fn derivative_stages_give_the_same_flight_nesc_case_6() {
 #[test]
 fn derivative_stages_give_the_same_flight_vlm1() {
     same_flight("flight-models/vlm1/vlm1.json");
+}
+
+/// Eight bodies, separations, parachutes and rows every 0.5 s: the rows and the location of
+/// every phase's crossing evaluate only the models their values need.
+#[test]
+fn derivative_stages_give_the_same_flight_vsb30() {
+    same_flight("flight-models/vsb30/vsb30.json");
 }
 
 /// Graph evaluations the host made beyond the integrator's (initialisation, phase ends, event

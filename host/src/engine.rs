@@ -6,7 +6,7 @@ use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
-use crate::wiring::{Body, Node, SLOT_PHASE, SLOT_TIME};
+use crate::wiring::{Body, Node, PhasePlan, Producer, SLOT_PHASE, SLOT_TIME};
 
 /// A body with its store, ready to evaluate.
 pub struct Evaluator {
@@ -48,10 +48,28 @@ struct PhasePasses {
     rest: Vec<Node>,
     checked_all: Vec<usize>,
     checked_derivatives: Vec<usize>,
+    /// The partial evaluations asked for by [`Evaluator::cone`].
+    cones: Vec<Cone>,
+}
+
+/// The nodes that compute a set of store values (what they read, directly or not), in call
+/// order, and the instances among them.
+struct Cone {
+    slots: Vec<usize>,
+    nodes: Vec<Node>,
+    checked: Vec<usize>,
+}
+
+/// A partial evaluation of one phase: the models that compute some store values
+/// ([`Evaluator::cone`]), for [`Evaluator::evaluate_cone`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ConeId {
+    phase: usize,
+    index: usize,
 }
 
 impl PhasePasses {
-    fn of(plan: &crate::wiring::PhasePlan) -> Self {
+    fn of(plan: &PhasePlan) -> Self {
         let pick = |needed: bool| -> Vec<Node> {
             plan.order
                 .iter()
@@ -67,6 +85,7 @@ impl PhasePasses {
             rest: pick(false),
             checked_all: enabled.clone().collect(),
             checked_derivatives: enabled.filter(|&i| plan.derivative_models[i]).collect(),
+            cones: Vec::new(),
         }
     }
 
@@ -75,13 +94,15 @@ impl PhasePasses {
             Pass::All | Pass::Initialise => &self.all,
             Pass::Derivatives => &self.derivatives,
             Pass::Rest => &self.rest,
+            Pass::Cone(k) => &self.cones[k].nodes,
         }
     }
 
     fn checked(&self, pass: Pass) -> &[usize] {
         match pass {
             Pass::Derivatives => &self.checked_derivatives,
-            _ => &self.checked_all,
+            Pass::Cone(k) => &self.cones[k].checked,
+            Pass::All | Pass::Initialise | Pass::Rest => &self.checked_all,
         }
     }
 }
@@ -134,12 +155,17 @@ impl Evaluator {
         self.current
             && self.current_phase == self.phase
             && self.store[SLOT_TIME].to_bits() == t.to_bits()
-            && self.body.layouts.iter().all(|l| {
-                self.store[l.state_slot..l.state_slot + l.n_states]
-                    .iter()
-                    .zip(&y[l.y_offset..l.y_offset + l.n_states])
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
-            })
+            && self.holds_states(y)
+    }
+
+    /// Whether the store's states are bitwise `y`.
+    fn holds_states(&self, y: &[f64]) -> bool {
+        self.body.layouts.iter().all(|l| {
+            self.store[l.state_slot..l.state_slot + l.n_states]
+                .iter()
+                .zip(&y[l.y_offset..l.y_offset + l.n_states])
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        })
     }
 
     /// As [`Evaluator::evaluate`], but when the store already holds the evaluation at (t, y)
@@ -221,11 +247,94 @@ impl Evaluator {
         self.run_order(t, dydt, false)
     }
 
+    /// The partial evaluation of the current phase that computes the store values `slots`:
+    /// the nodes producing them and everything those read, directly or not (a backward walk
+    /// of the phase's dependency edges), in call order. States and host variables need no
+    /// node. Asking again for the same slots returns the same cone.
+    pub fn cone(&mut self, slots: &[usize]) -> ConeId {
+        let phase = self.phase;
+        let passes = &mut self.passes[phase];
+        if let Some(index) = passes.cones.iter().position(|c| c.slots == slots) {
+            return ConeId { phase, index };
+        }
+        let plan = &self.body.phases[phase];
+        let mut needed = vec![false; plan.order.len()];
+        let mut stack: Vec<usize> = slots
+            .iter()
+            .filter_map(|&slot| producer_node(&self.body, slot))
+            .filter_map(|node| plan.order.iter().position(|&n| n == node))
+            .collect();
+        while let Some(p) = stack.pop() {
+            if !needed[p] {
+                needed[p] = true;
+                stack.extend(plan.sources[p].iter().map(|&q| q as usize));
+            }
+        }
+        let nodes: Vec<Node> = plan
+            .order
+            .iter()
+            .zip(&needed)
+            .filter(|(_, &n)| n)
+            .map(|(&n, _)| n)
+            .collect();
+        let mut checked: Vec<usize> = nodes
+            .iter()
+            .filter_map(|n| match *n {
+                Node::Call(i, _) => Some(i),
+                Node::Sum(_) => None,
+            })
+            .collect();
+        checked.sort_unstable();
+        checked.dedup();
+        passes.cones.push(Cone {
+            slots: slots.to_vec(),
+            nodes,
+            checked,
+        });
+        ConeId {
+            phase,
+            index: passes.cones.len() - 1,
+        }
+    }
+
+    /// Evaluate only the models of `cone` at (t, y) (the store values it was made for and
+    /// what they read; the store's other values are left as they were), checking their
+    /// outputs for finiteness. `dydt` is scratch. A cone of another phase than the current
+    /// one evaluates every model.
+    pub fn evaluate_cone(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &mut [f64],
+        cone: ConeId,
+    ) -> Result<(), RunError> {
+        if cone.phase != self.phase {
+            return self.evaluate(t, y, dydt);
+        }
+        self.states_to_store(y);
+        self.current = false;
+        self.evaluations += 1;
+        self.store[SLOT_TIME] = t;
+        self.store[SLOT_PHASE] = self.phase as f64;
+        dydt.fill(0.0);
+        self.run_nodes(t, dydt, Pass::Cone(cone.index))
+    }
+
     /// Evaluate at the store's current states, first calling `initialise` on every enabled
     /// model that has not been initialised yet (in call order, so that its inputs are computed),
-    /// then return the (possibly changed) states in `y`.
+    /// then return the (possibly changed) states in `y`. When no `initialise` changed a
+    /// state, that first pass is the evaluation; otherwise the models are evaluated again at
+    /// the new states (a model may have read a state before its owner set it).
     pub fn initialise(&mut self, t: f64, y: &mut [f64], dydt: &mut [f64]) -> Result<(), RunError> {
+        self.states_from_store(y);
         self.run_order(t, dydt, true)?;
+        if self.holds_states(y) {
+            self.last_dydt.copy_from_slice(dydt);
+            self.current_phase = self.phase;
+            self.current = true;
+            self.partial = false;
+            return Ok(());
+        }
         self.states_from_store(y);
         self.evaluate(t, y, dydt)
     }
@@ -543,6 +652,21 @@ enum Pass {
     Derivatives,
     /// The others, after a [`Pass::Derivatives`] at the same point.
     Rest,
+    /// The nodes of a cone of the phase, by index.
+    Cone(usize),
+}
+
+/// The node that writes store value `slot` (none for states and host variables).
+fn producer_node(body: &Body, slot: usize) -> Option<Node> {
+    let v = body
+        .variables
+        .iter()
+        .find(|v| slot >= v.slot && slot < v.slot + v.size)?;
+    match v.producer {
+        Producer::Output(i) => Some(Node::Call(i, v.stage)),
+        Producer::Sum(a) => Some(Node::Sum(a)),
+        Producer::State(_) | Producer::Host | Producer::Inherited(_) => None,
+    }
 }
 
 /// The evaluator seen by the integrator.

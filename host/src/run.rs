@@ -7,7 +7,7 @@ use rts_plugin_api::LogSink;
 use serde::Serialize;
 
 use crate::config::{CrossingDirection, LoadedFlightModel, Method};
-use crate::engine::{Evaluator, System};
+use crate::engine::{ConeId, Evaluator, System};
 use crate::error::{HostError, RunError, WiringError, WiringProblem};
 use crate::integrator::{
     locate_crossing, Dopri5, IntegratorError, Rk4, Stats, StepLimits, Stepper, Tolerances,
@@ -582,6 +582,10 @@ struct Progress {
     interval: f64,
     start: f64,
     next_row: u64,
+    /// Store index of every column.
+    column_slots: Vec<usize>,
+    /// The models the columns need in the current phase: what a grid row evaluates.
+    row_cone: Option<ConeId>,
 }
 
 impl Progress {
@@ -913,6 +917,8 @@ fn run_body(
         interval: flight.model.output.interval,
         start: flight.model.start_time,
         next_row: 0,
+        column_slots: columns.slots.clone(),
+        row_cone: None,
     };
     let mut y = vec![0.0; n];
     let mut dydt = vec![0.0; n];
@@ -1006,6 +1012,19 @@ fn fly(
         })?;
         let mut ending = Ending::new(&until, events, t_start);
         let ended_at_entry = ending.fire_at_entry(ev, *t);
+        // Rows and the location of a crossing evaluate only the models their values need
+        // (every model with `stage_models` = `all`).
+        let partial =
+            flight.model.integrator.stage_models == crate::config::StageModels::Derivatives;
+        progress.row_cone = partial.then(|| ev.cone(&progress.column_slots));
+        let leaf_cones: Vec<Option<ConeId>> = ending
+            .leaves
+            .iter()
+            .map(|leaf| match *leaf {
+                Leaf::Crossing { slot, .. } if partial => Some(ev.cone(&[slot])),
+                Leaf::Crossing { .. } | Leaf::Time(_) => None,
+            })
+            .collect();
         // The models' next breakpoint: no step spans it, and the integration restarts there
         // (with the step size it had: `resume_h`), because the derivatives may jump.
         let mut next_break = ev.next_breakpoint(*t)?;
@@ -1076,10 +1095,14 @@ fn fly(
                     continue;
                 };
                 if crossed(dir, gp, gn) {
+                    let cone = leaf_cones[i];
                     let t_cross = locate_crossing(
                         |tt| {
                             stepper.dense(tt, &mut y_event);
-                            ev.evaluate(tt, &y_event, dydt)?;
+                            match cone {
+                                Some(cone) => ev.evaluate_cone(tt, &y_event, dydt, cone)?,
+                                None => ev.evaluate(tt, &y_event, dydt)?,
+                            }
                             Ok::<f64, RunError>(condition_value(ev, slot, value))
                         },
                         t_prev,
@@ -1315,7 +1338,10 @@ fn write_grid_rows(
             tg
         };
         stepper.dense(tg, y_row);
-        ev.evaluate(tg, y_row, dydt)?;
+        match progress.row_cone {
+            Some(cone) => ev.evaluate_cone(tg, y_row, dydt, cone)?,
+            None => ev.evaluate(tg, y_row, dydt)?,
+        }
         progress.row(&ev.store)?;
         wrote = true;
         if progress.grid_time() <= tg {

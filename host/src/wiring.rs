@@ -219,6 +219,8 @@ pub struct PhasePlan {
     pub for_derivatives: Vec<bool>,
     /// Per instance: whether any of its stages is needed for the derivatives.
     pub derivative_models: Vec<bool>,
+    /// Per node of `order`: the positions in `order` of the nodes it reads from.
+    pub sources: Vec<Vec<u32>>,
     /// Per accumulator: the store indices of its enabled contributions.
     pub sums: Vec<Vec<usize>>,
     /// What ends it.
@@ -802,6 +804,19 @@ impl Ctx<'_> {
             }
         };
         let for_derivatives = derivative_nodes(&order, &edges, self.layouts);
+        let position: BTreeMap<Node, u32> = order
+            .iter()
+            .enumerate()
+            .map(|(p, &n)| (n, p as u32))
+            .collect();
+        let mut sources = vec![Vec::new(); order.len()];
+        for (from, tos) in &edges {
+            for (to, _) in tos {
+                if let (Some(&f), Some(&t)) = (position.get(from), position.get(to)) {
+                    sources[t as usize].push(f);
+                }
+            }
+        }
         let mut derivative_models = vec![false; n];
         for (node, &needed) in order.iter().zip(&for_derivatives) {
             if let (Node::Call(i, _), true) = (node, needed) {
@@ -830,6 +845,7 @@ impl Ctx<'_> {
             order,
             for_derivatives,
             derivative_models,
+            sources,
             sums,
             until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
             h_max: phase.h_max,
