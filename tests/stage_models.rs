@@ -1,8 +1,10 @@
 //! The integrator's trial stages run only the models the state derivatives need
 //! (`integrator.stage_models` = `derivatives`, the default); the output models run at the
 //! points the host keeps, and output rows and the location of a phase's crossing evaluate
-//! only the models their values need. The time history, events and final states must be
-//! bitwise those of `stage_models` = `all`, where every model runs at every evaluation.
+//! only the models their values need, and time-invariant models without states that read only
+//! constants run at the phase start and after events. The time history, events and final
+//! states must be bitwise those of `stage_models` = `all`, where every model runs at every
+//! evaluation.
 
 #![allow(clippy::unwrap_used)]
 

@@ -37,6 +37,9 @@ pub struct Evaluator {
     last_dydt: Vec<f64>,
     /// Per phase, what each pass calls and checks.
     passes: Vec<PhasePasses>,
+    /// The phase whose constant models' outputs ([`PhasePasses::constants`]) the store holds;
+    /// none after a call that may change a model (an event, a discrete update).
+    constants_of: Option<usize>,
 }
 
 /// The nodes each pass of one phase runs, in call order, and the instances whose outputs and
@@ -50,6 +53,12 @@ struct PhasePasses {
     checked_derivatives: Vec<usize>,
     /// The partial evaluations asked for by [`Evaluator::cone`].
     cones: Vec<Cone>,
+    /// The calls of the phase's constant models, in call order: time-invariant models
+    /// without states whose inputs are host constants, inherited values or other constant
+    /// models' outputs. Only [`Pass::Initialise`], [`Pass::All`] and [`Pass::Constants`] run
+    /// them; the other passes read their outputs from the store.
+    constants: Vec<Node>,
+    checked_constants: Vec<usize>,
 }
 
 /// The nodes that compute a set of store values (what they read, directly or not), in call
@@ -69,12 +78,14 @@ pub struct ConeId {
 }
 
 impl PhasePasses {
-    fn of(plan: &PhasePlan) -> Self {
+    fn of(body: &Body, plan: &PhasePlan, slots: &SlotKinds) -> Self {
+        let constant = constant_models(body, plan, slots);
+        let is_constant = |n: &Node| matches!(*n, Node::Call(i, _) if constant[i]);
         let pick = |needed: bool| -> Vec<Node> {
             plan.order
                 .iter()
                 .zip(&plan.for_derivatives)
-                .filter(|(_, &d)| d == needed)
+                .filter(|(n, &d)| d == needed && !is_constant(n))
                 .map(|(&n, _)| n)
                 .collect()
         };
@@ -86,6 +97,8 @@ impl PhasePasses {
             checked_all: enabled.clone().collect(),
             checked_derivatives: enabled.filter(|&i| plan.derivative_models[i]).collect(),
             cones: Vec::new(),
+            constants: plan.order.iter().copied().filter(is_constant).collect(),
+            checked_constants: (0..constant.len()).filter(|&i| constant[i]).collect(),
         }
     }
 
@@ -95,6 +108,7 @@ impl PhasePasses {
             Pass::Derivatives => &self.derivatives,
             Pass::Rest => &self.rest,
             Pass::Cone(k) => &self.cones[k].nodes,
+            Pass::Constants => &self.constants,
         }
     }
 
@@ -102,6 +116,7 @@ impl PhasePasses {
         match pass {
             Pass::Derivatives => &self.checked_derivatives,
             Pass::Cone(k) => &self.cones[k].checked,
+            Pass::Constants => &self.checked_constants,
             Pass::All | Pass::Initialise | Pass::Rest => &self.checked_all,
         }
     }
@@ -113,7 +128,12 @@ impl Evaluator {
         let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
         let n = body.layouts.len();
         let n_states = body.n_states;
-        let passes = body.phases.iter().map(PhasePasses::of).collect();
+        let slots = SlotKinds::of(&body);
+        let passes = body
+            .phases
+            .iter()
+            .map(|plan| PhasePasses::of(&body, plan, &slots))
+            .collect();
         Evaluator {
             store: body.initial_store.clone(),
             body,
@@ -126,6 +146,7 @@ impl Evaluator {
             current_phase: 0,
             last_dydt: vec![0.0; n_states],
             passes,
+            constants_of: None,
         }
     }
 
@@ -147,6 +168,7 @@ impl Evaluator {
     /// Forget the last evaluation: the store was written directly.
     pub fn invalidate(&mut self) {
         self.current = false;
+        self.constants_of = None;
     }
 
     /// Whether the store holds exactly the evaluation at (t, y) in the current phase, unchanged
@@ -274,7 +296,7 @@ impl Evaluator {
             .order
             .iter()
             .zip(&needed)
-            .filter(|(_, &n)| n)
+            .filter(|(n, &needed)| needed && !passes.constants.contains(n))
             .map(|(&n, _)| n)
             .collect();
         let mut checked: Vec<usize> = nodes
@@ -366,6 +388,16 @@ impl Evaluator {
     /// Call the nodes of the phase's order that `pass` selects, then check their outputs and
     /// derivatives for finiteness.
     fn run_nodes(&mut self, t: f64, dydt: &mut [f64], pass: Pass) -> Result<(), RunError> {
+        match pass {
+            Pass::Initialise | Pass::All => self.constants_of = Some(self.phase),
+            Pass::Derivatives | Pass::Rest | Pass::Cone(_) => {
+                if self.constants_of != Some(self.phase) {
+                    self.constants_of = Some(self.phase);
+                    self.run_nodes(t, dydt, Pass::Constants)?;
+                }
+            }
+            Pass::Constants => {}
+        }
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
         for &node in self.passes[self.phase].nodes(pass) {
@@ -518,11 +550,15 @@ impl Evaluator {
             |inst, b| inst.step_accepted(b.0),
         )?;
         self.current = current && !changes;
+        if changes {
+            self.constants_of = None;
+        }
         Ok(changes)
     }
 
     /// Call `on_event` on every enabled model.
     pub fn on_event(&mut self, t: f64, event: &str, dydt: &mut [f64]) -> Result<(), RunError> {
+        self.constants_of = None;
         self.for_each_enabled(
             t,
             dydt,
@@ -539,6 +575,7 @@ impl Evaluator {
         due: &[usize],
         dydt: &mut [f64],
     ) -> Result<(), RunError> {
+        self.constants_of = None;
         self.for_each_enabled(
             t,
             dydt,
@@ -654,6 +691,78 @@ enum Pass {
     Rest,
     /// The nodes of a cone of the phase, by index.
     Cone(usize),
+    /// The phase's constant models: before the first [`Pass::Derivatives`], [`Pass::Rest`] or
+    /// [`Pass::Cone`] after something may have changed them.
+    Constants,
+}
+
+/// What each store slot holds, for finding the constant models.
+struct SlotKinds {
+    /// Fixed for the whole flight of the body once it starts: the host's constants (not
+    /// `sim.time`, `sim.phase`) and the values inherited at the separation event.
+    fixed: Vec<bool>,
+    /// The instance whose output it is.
+    output_of: Vec<Option<usize>>,
+}
+
+impl SlotKinds {
+    fn of(body: &Body) -> Self {
+        let n = body.initial_store.len();
+        let mut kinds = SlotKinds {
+            fixed: vec![false; n],
+            output_of: vec![None; n],
+        };
+        for v in &body.variables {
+            let slots = v.slot..v.slot + v.size;
+            match v.producer {
+                Producer::Host if v.slot != SLOT_TIME && v.slot != SLOT_PHASE => {
+                    kinds.fixed[slots].fill(true)
+                }
+                Producer::Inherited(_) => kinds.fixed[slots].fill(true),
+                Producer::Output(i) => kinds.output_of[slots].fill(Some(i)),
+                Producer::Host | Producer::State(_) | Producer::Sum(_) => {}
+            }
+        }
+        kinds
+    }
+}
+
+/// The instances of a phase whose outputs cannot change within it unless an event or a
+/// discrete update changes a model: enabled, declared time-invariant, without states, and
+/// every input (but those read only by `initialise`) fixed or an output of such a model.
+fn constant_models(body: &Body, plan: &PhasePlan, slots: &SlotKinds) -> Vec<bool> {
+    let mut constant: Vec<bool> = body
+        .layouts
+        .iter()
+        .zip(&plan.enabled)
+        .map(|(l, &enabled)| {
+            plan.fold_constants && enabled && l.decl.time_invariant && l.n_states == 0
+        })
+        .collect();
+    loop {
+        let mut changed = false;
+        for (i, l) in body.layouts.iter().enumerate() {
+            if !constant[i] {
+                continue;
+            }
+            let varies = l
+                .inputs
+                .iter()
+                .filter(|ip| !ip.initial)
+                .flat_map(|ip| ip.offset..ip.offset + ip.size)
+                .any(|k| {
+                    let src = plan.gather[i][k] as usize;
+                    !slots.fixed[src] && !slots.output_of[src].is_some_and(|j| constant[j])
+                });
+            if varies {
+                constant[i] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            return constant;
+        }
+    }
 }
 
 /// The node that writes store value `slot` (none for states and host variables).

@@ -102,6 +102,7 @@ pub fn prepare_logging(
                     for plan in &mut body.phases {
                         plan.for_derivatives.fill(true);
                         plan.derivative_models.fill(true);
+                        plan.fold_constants = false;
                     }
                 }
                 let out = &flight.model.output;

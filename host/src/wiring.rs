@@ -221,6 +221,9 @@ pub struct PhasePlan {
     pub derivative_models: Vec<bool>,
     /// Per node of `order`: the positions in `order` of the nodes it reads from.
     pub sources: Vec<Vec<u32>>,
+    /// Whether the models whose outputs cannot change within the phase (time-invariant,
+    /// without states, reading only constants) run only at its start and after events.
+    pub fold_constants: bool,
     /// Per accumulator: the store indices of its enabled contributions.
     pub sums: Vec<Vec<usize>>,
     /// What ends it.
@@ -846,6 +849,7 @@ impl Ctx<'_> {
             for_derivatives,
             derivative_models,
             sources,
+            fold_constants: true,
             sums,
             until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
             h_max: phase.h_max,

@@ -110,6 +110,10 @@ pub struct Declaration {
     /// Whether and how the host calls the model's `step_accepted`.
     #[serde(default)]
     pub step_accepted: StepAccepted,
+    /// The model's outputs depend only on its inputs and states, not on the time of the call
+    /// ([`Declarer::time_invariant`]).
+    #[serde(default)]
+    pub time_invariant: bool,
 }
 
 impl Declaration {
@@ -250,6 +254,16 @@ impl Declarer {
     /// whether it may change the model's outputs (without this call it is never called).
     pub fn step_accepted(&mut self, effect: StepAccepted) {
         self.decl.step_accepted = effect;
+    }
+
+    /// Declare that `derivatives` computes the outputs from the inputs, states and the
+    /// model's own settings alone, never from the time of the call. The host may then
+    /// evaluate a model without states whose inputs do not change in a phase (host constants,
+    /// such models' outputs) once, at the phase start and after an event or discrete update,
+    /// instead of at every evaluation (a still-air wind, the mass of a body without
+    /// propellant).
+    pub fn time_invariant(&mut self) {
+        self.decl.time_invariant = true;
     }
 
     /// Record a declaration error; `finish` returns the first one.
@@ -443,5 +457,21 @@ mod tests {
         let back: Declaration = serde_json::from_str(&json).unwrap();
         assert_eq!(back, decl);
         assert_eq!(back.stages(), 2);
+    }
+
+    #[test]
+    fn time_invariance_is_declared_and_absent_from_older_declarations() {
+        let mut d = Declarer::new();
+        d.time_invariant();
+        let decl = d.finish().unwrap();
+        let json = serde_json::to_string(&decl).unwrap();
+        assert!(
+            serde_json::from_str::<Declaration>(&json)
+                .unwrap()
+                .time_invariant
+        );
+        // A library built before the flag existed declares time-dependent models.
+        let older: Declaration = serde_json::from_str(r#"{"ports": []}"#).unwrap();
+        assert!(!older.time_invariant);
     }
 }

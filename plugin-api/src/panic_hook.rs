@@ -34,10 +34,12 @@ pub(crate) fn install() {
 
 /// Run `f` as model code: a panic inside it is recorded, not printed.
 pub(crate) fn in_model<R>(f: impl FnOnce() -> R) -> R {
-    let outer = IN_MODEL.with(|m| m.replace(true));
-    let r = f();
-    IN_MODEL.with(|m| m.set(outer));
-    r
+    IN_MODEL.with(|m| {
+        let outer = m.replace(true);
+        let r = f();
+        m.set(outer);
+        r
+    })
 }
 
 /// The location of the last panic on this thread, if the hook saw one.

@@ -249,6 +249,7 @@ fn declare_wind(d: &mut Declarer, doc: &str) -> Output {
 impl WindProfile {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "wind_profile", WIND_PARAMS)?;
+        d.time_invariant();
         let altitude: Vec<f64> = p.required("altitude")?;
         let north: Option<Vec<f64>> = p.optional("north")?;
         let east: Option<Vec<f64>> = p.optional("east")?;
@@ -337,6 +338,7 @@ pub struct StillAir {
 impl StillAir {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         Params::new(ctx.params, "still_air", &[])?;
+        d.time_invariant();
         let wind = declare_wind(
             d,
             "wind: velocity of the air relative to the Earth, geodetic NED axes, m/s \

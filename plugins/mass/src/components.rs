@@ -499,6 +499,7 @@ impl ComponentMass {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "component_mass", &PARAMS[..1])?;
         d.step_accepted(StepAccepted::Observes);
+        d.time_invariant();
         let list: Vec<Value> = p.required("components")?;
         if list.is_empty() {
             return Err(ModelError::parameter(

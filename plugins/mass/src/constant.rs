@@ -103,6 +103,7 @@ pub(crate) fn check_inertia(name: &str, inertia: &[f64; 9]) -> Result<(), ModelE
 impl ConstantMass {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p = Params::new(ctx.params, "constant_mass", PARAMS)?;
+        d.time_invariant();
         let mass: f64 = p.required("mass")?;
         if !(mass.is_finite() && mass > 0.0) {
             return Err(ModelError::parameter(format!(
