@@ -480,8 +480,11 @@ fn plugins_lists_libraries_kinds_parameters_and_ports() {
     ]);
     expect_exit(&out, 0);
     let text = String::from_utf8_lossy(&out.stdout);
+    // The libraries and the plugin API share the workspace version.
+    let version = env!("CARGO_PKG_VERSION");
+    let library_line = format!("environment {version} (plugin-api {version}) at ");
     for expected in [
-        "environment 0.1.0 (plugin-api 0.1.0) at ",
+        library_line.as_str(),
         "  kind us76: ",
         "    Output density (1 x [kg/m^3], frame none): ",
         "  kind six_dof_euler231: ",

@@ -22,7 +22,7 @@ use abi_stable::{declare_root_module_statics, package_version_strings, sabi_trai
 use crate::decl::Declaration;
 use crate::error::{ErrorKind, ModelError};
 use crate::info::LibraryInfo;
-use crate::instance::{create_guarded, Guarded, Instance};
+use crate::instance::{buffer_lengths, check_lengths, create_guarded, Guarded, Instance};
 use crate::io::Buffers;
 use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
 
@@ -138,8 +138,26 @@ pub struct FfiCreated {
 pub trait FfiModel: Send {
     /// See `Model::initialise`.
     fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
-    /// See `Model::derivatives`.
-    fn derivatives(&self, io: FfiIo<'_>) -> RResult<(), FfiError>;
+    /// See `Model::derivatives`: the hot call of every evaluation. Its buffers go as bare
+    /// pointers, in registers: their lengths are the model's declared ones, known on both
+    /// sides. (An [`FfiIo`] or slice arguments travel through memory, and copying their
+    /// just-written pointer and length words with 16-byte loads stalls store-to-load
+    /// forwarding, several times per call.)
+    ///
+    /// # Safety
+    ///
+    /// Each pointer must address a buffer of at least the model's declared length (inputs,
+    /// states, outputs, and states again for the derivatives), valid for the call, the three
+    /// writable ones not overlapping each other or the inputs.
+    unsafe fn derivatives(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> RResult<(), FfiError>;
     /// See `Model::discrete_update`.
     fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
     /// See `Model::step_accepted`.
@@ -151,23 +169,47 @@ pub trait FfiModel: Send {
 
 type FfiModelBox = FfiModel_TO<'static, RBox<()>>;
 
-struct PluginModel(Guarded);
+struct PluginModel {
+    guarded: Guarded,
+    /// Declared lengths of the input, state and output buffers.
+    lengths: [usize; 3],
+}
 
 impl FfiModel for PluginModel {
     fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
-        to_ffi(self.0.initialise(io.into_buffers()))
+        to_ffi(self.guarded.initialise(io.into_buffers()))
     }
-    fn derivatives(&self, io: FfiIo<'_>) -> RResult<(), FfiError> {
-        to_ffi(self.0.derivatives(io.into_buffers()))
+    unsafe fn derivatives(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> RResult<(), FfiError> {
+        // SAFETY: the caller's contract (the trait method's): buffers of the declared
+        // lengths, live for the call, the writable ones disjoint.
+        to_ffi(unsafe {
+            self.guarded.derivatives_raw(
+                time,
+                stage,
+                inputs,
+                states,
+                outputs,
+                derivatives,
+                self.lengths,
+            )
+        })
     }
     fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
-        to_ffi(self.0.discrete_update(io.into_buffers()))
+        to_ffi(self.guarded.discrete_update(io.into_buffers()))
     }
     fn step_accepted(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
-        to_ffi(self.0.step_accepted(io.into_buffers()))
+        to_ffi(self.guarded.step_accepted(io.into_buffers()))
     }
     fn on_event(&mut self, event: RStr<'_>, io: FfiIo<'_>) -> RResult<(), FfiError> {
-        to_ffi(self.0.on_event(event.as_str(), io.into_buffers()))
+        to_ffi(self.guarded.on_event(event.as_str(), io.into_buffers()))
     }
 }
 
@@ -252,7 +294,13 @@ fn create_plugin_model(
     let declaration_json = serde_json::to_string(&decl)
         .map_err(|e| ModelError::model(format!("declaration not serialisable: {e}")))?;
     Ok(FfiCreated {
-        model: FfiModel_TO::from_value(PluginModel(guarded), abi_stable::sabi_trait::TD_Opaque),
+        model: FfiModel_TO::from_value(
+            PluginModel {
+                guarded,
+                lengths: buffer_lengths(&decl),
+            },
+            abi_stable::sabi_trait::TD_Opaque,
+        ),
         declaration_json: declaration_json.into(),
     })
 }
@@ -501,6 +549,7 @@ impl DynLibrary {
             .map_err(|e| ModelError::model(format!("invalid declaration from plugin: {e}")))?;
         Ok(DynInstance {
             model: created.model,
+            lengths: buffer_lengths(&declaration),
             declaration,
             _log: log_box,
         })
@@ -539,6 +588,8 @@ pub struct DynInstance {
     // Dropped before `_log`, which it may call.
     model: FfiModelBox,
     declaration: Declaration,
+    /// Declared lengths of the input, state and output buffers.
+    lengths: [usize; 3],
     _log: Box<LogSink>,
 }
 
@@ -550,7 +601,20 @@ impl Instance for DynInstance {
         to_result(self.model.initialise(FfiIo::from_buffers(b)))
     }
     fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        to_result(self.model.derivatives(FfiIo::from_buffers(b)))
+        check_lengths(&b, self.lengths)?;
+        // SAFETY: the buffers hold the declared lengths (checked above), live for the call;
+        // the writable ones are distinct `&mut` slices, so disjoint from each other and from
+        // the inputs.
+        to_result(unsafe {
+            self.model.derivatives(
+                b.time,
+                b.stage,
+                b.inputs.as_ptr(),
+                b.states.as_mut_ptr(),
+                b.outputs.as_mut_ptr(),
+                b.derivatives.as_mut_ptr(),
+            )
+        })
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         to_result(self.model.discrete_update(FfiIo::from_buffers(b)))

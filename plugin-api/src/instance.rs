@@ -66,9 +66,47 @@ impl Guarded {
 
     /// See [`Model::derivatives`].
     pub fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        guard(&self.poisoned, "derivatives", || {
-            self.model.derivatives(&mut Io::new(b))
-        })
+        let mut io = Io::new(b);
+        let io = &mut io;
+        guard(&self.poisoned, "derivatives", || self.model.derivatives(io))
+    }
+
+    /// [`Guarded::derivatives`] from bare pointers and the declared lengths
+    /// `[inputs, states, outputs]`: the hot call of every evaluation, the same for statically
+    /// and dynamically linked models. The model's [`Io`] is built from values in registers
+    /// and passed on by reference. (Building it from a just-written [`Buffers`] copies the
+    /// slices' pointer and length words with 16-byte loads of 8-byte stores, which the CPU
+    /// cannot forward: a stall of some ten cycles per copy, several per call.)
+    ///
+    /// # Safety
+    ///
+    /// Each pointer addresses a buffer of at least its declared length (the derivatives one
+    /// of the states' length), valid for the call; the writable ones do not overlap each
+    /// other or the inputs.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) unsafe fn derivatives_raw(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+        [n_inputs, n_states, n_outputs]: [usize; 3],
+    ) -> Result<(), ModelError> {
+        // SAFETY: the caller's contract.
+        let (inputs, states, outputs, derivatives) = unsafe {
+            (
+                slice_or_empty(inputs, n_inputs),
+                slice_or_empty_mut(states, n_states),
+                slice_or_empty_mut(outputs, n_outputs),
+                slice_or_empty_mut(derivatives, n_states),
+            )
+        };
+        let mut io = Io::from_parts(time, stage, inputs, states, outputs, derivatives);
+        let io = &mut io;
+        guard(&self.poisoned, "derivatives", || self.model.derivatives(io))
     }
 
     /// See [`Model::discrete_update`].
@@ -93,6 +131,65 @@ impl Guarded {
         guard(&self.poisoned, "on_event", || {
             model.on_event(event, &mut IoMut::new(b))
         })
+    }
+}
+
+/// The declared lengths `[inputs, states, outputs]` of a model's buffers.
+pub(crate) fn buffer_lengths(decl: &Declaration) -> [usize; 3] {
+    [
+        decl.len_of(&crate::decl::INPUT_ROLES),
+        decl.len_of(&crate::decl::STATE_ROLES),
+        decl.len_of(&crate::decl::OUTPUT_ROLES),
+    ]
+}
+
+/// A model error unless the buffers of a call hold at least the declared `lengths` (see
+/// [`buffer_lengths`]; the derivatives the states' length): the model sees that many.
+pub(crate) fn check_lengths(b: &Buffers<'_>, lengths: [usize; 3]) -> Result<(), ModelError> {
+    let [n_inputs, n_states, n_outputs] = lengths;
+    if b.inputs.len() >= n_inputs
+        && b.states.len() >= n_states
+        && b.outputs.len() >= n_outputs
+        && b.derivatives.len() >= n_states
+    {
+        return Ok(());
+    }
+    Err(ModelError::model(format!(
+        "host buffers of {} inputs, {} states, {} outputs and {} derivatives for a model \
+         declaring {n_inputs}, {n_states}, {n_outputs} and {n_states}",
+        b.inputs.len(),
+        b.states.len(),
+        b.outputs.len(),
+        b.derivatives.len()
+    )))
+}
+
+/// `len` values at `ptr` (any pointer for none).
+///
+/// # Safety
+///
+/// With `len > 0`, `ptr` addresses `len` initialised values, not written during `'a`.
+pub(crate) unsafe fn slice_or_empty<'a>(ptr: *const f64, len: usize) -> &'a [f64] {
+    if len == 0 {
+        &[]
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+}
+
+/// As [`slice_or_empty`], writable.
+///
+/// # Safety
+///
+/// With `len > 0`, `ptr` addresses `len` initialised values, accessed through nothing else
+/// during `'a`.
+pub(crate) unsafe fn slice_or_empty_mut<'a>(ptr: *mut f64, len: usize) -> &'a mut [f64] {
+    if len == 0 {
+        &mut []
+    } else {
+        // SAFETY: the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(ptr, len) }
     }
 }
 
@@ -155,6 +252,7 @@ pub fn create_guarded(
 pub struct StaticInstance {
     guarded: Guarded,
     declaration: Declaration,
+    lengths: [usize; 3],
 }
 
 impl StaticInstance {
@@ -163,8 +261,30 @@ impl StaticInstance {
         let (guarded, declaration) = create_guarded(library, ctx)?;
         Ok(StaticInstance {
             guarded,
+            lengths: buffer_lengths(&declaration),
             declaration,
         })
+    }
+}
+
+impl StaticInstance {
+    /// # Safety
+    ///
+    /// As [`Guarded::derivatives_raw`], for the buffers of `b`.
+    #[inline(never)]
+    unsafe fn call_derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
+        // SAFETY: the caller's contract.
+        unsafe {
+            self.guarded.derivatives_raw(
+                b.time,
+                b.stage,
+                b.inputs.as_ptr(),
+                b.states.as_mut_ptr(),
+                b.outputs.as_mut_ptr(),
+                b.derivatives.as_mut_ptr(),
+                self.lengths,
+            )
+        }
     }
 }
 
@@ -176,7 +296,11 @@ impl Instance for StaticInstance {
         self.guarded.initialise(b)
     }
     fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        self.guarded.derivatives(b)
+        check_lengths(&b, self.lengths)?;
+        // SAFETY: the buffers hold the declared lengths (checked), live for the call; the
+        // writable ones are distinct `&mut` slices, so disjoint from each other and the
+        // inputs.
+        unsafe { self.call_derivatives(b) }
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.discrete_update(b)
@@ -186,5 +310,31 @@ impl Instance for StaticInstance {
     }
     fn on_event(&mut self, event: &str, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.on_event(event, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn buffers_shorter_than_declared_are_refused_before_the_model_sees_them() {
+        let inputs = [0.0; 3];
+        let (mut states, mut outputs, mut derivatives) = ([0.0; 2], [0.0; 4], [0.0; 2]);
+        let b = Buffers {
+            time: 0.0,
+            stage: 0,
+            inputs: &inputs,
+            states: &mut states,
+            outputs: &mut outputs,
+            derivatives: &mut derivatives,
+        };
+        assert!(check_lengths(&b, [3, 2, 4]).is_ok());
+        // Longer buffers are fine: the model sees the declared lengths.
+        assert!(check_lengths(&b, [2, 1, 3]).is_ok());
+        for declared in [[4, 2, 4], [3, 3, 4], [3, 2, 5]] {
+            let e = check_lengths(&b, declared).unwrap_err();
+            assert_eq!(e.kind, ErrorKind::Model, "{declared:?}");
+        }
     }
 }

@@ -140,6 +140,26 @@ macro_rules! reading_methods {
 }
 
 impl<'a> Io<'a> {
+    /// The view of a `derivatives` call, from its parts (see [`Buffers`]).
+    #[inline]
+    pub fn from_parts(
+        time: f64,
+        stage: u32,
+        inputs: &'a [f64],
+        states: &'a [f64],
+        outputs: &'a mut [f64],
+        derivatives: &'a mut [f64],
+    ) -> Self {
+        Io {
+            time,
+            stage,
+            inputs,
+            states,
+            outputs,
+            derivatives,
+        }
+    }
+
     /// The view of a `derivatives` call.
     #[inline]
     pub fn new(b: Buffers<'a>) -> Self {
