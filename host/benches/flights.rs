@@ -207,13 +207,8 @@ impl Bench {
         let plan = &body.phases[0];
         let is_call = |n: &Node| matches!(n, Node::Call(..));
         let calls = plan.order.iter().filter(|n| is_call(n)).count();
-        let derivative_calls = plan
-            .order
-            .iter()
-            .zip(&plan.for_derivatives)
-            .filter(|(n, &d)| d && is_call(n))
-            .count();
         let mut ev = Evaluator::new(body);
+        let derivative_calls = ev.stage_nodes().iter().filter(|n| is_call(n)).count();
         let n = ev.body.n_states;
         let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
         ev.states_from_store(&mut y);
@@ -389,10 +384,11 @@ impl Bench {
                 }
                 let plan = &ev.body.phases[phase];
                 let mut calls = Vec::new();
-                for (node, &derivative) in plan.order.iter().zip(&plan.for_derivatives) {
+                for node in &plan.order {
                     let Node::Call(i, stage) = *node else {
                         continue;
                     };
+                    let derivative = ev.stage_nodes().contains(node);
                     let l = &ev.body.layouts[i];
                     let inputs: Vec<f64> = plan.gather[i]
                         .iter()

@@ -269,6 +269,12 @@ impl Evaluator {
         self.run_order(t, dydt, false)
     }
 
+    /// The nodes an integrator stage runs in the current phase ([`Evaluator::evaluate_derivatives`]):
+    /// those the state derivatives need, without the phase's constant models.
+    pub fn stage_nodes(&self) -> &[Node] {
+        &self.passes[self.phase].derivatives
+    }
+
     /// The partial evaluation of the current phase that computes the store values `slots`:
     /// the nodes producing them and everything those read, directly or not (a backward walk
     /// of the phase's dependency edges), in call order. States and host variables need no
