@@ -40,6 +40,8 @@ pub struct Evaluator {
     /// The phase whose constant models' outputs ([`PhasePasses::constants`]) the store holds;
     /// none after a call that may change a model (an event, a discrete update).
     constants_of: Option<usize>,
+    /// What each store slot holds.
+    slots: SlotKinds,
 }
 
 /// The nodes each pass of one phase runs, in call order, and the instances whose outputs and
@@ -147,6 +149,7 @@ impl Evaluator {
             last_dydt: vec![0.0; n_states],
             passes,
             constants_of: None,
+            slots,
         }
     }
 
@@ -289,7 +292,7 @@ impl Evaluator {
         let mut needed = vec![false; plan.order.len()];
         let mut stack: Vec<usize> = slots
             .iter()
-            .filter_map(|&slot| producer_node(&self.body, slot))
+            .filter_map(|&slot| self.slots.writer[slot])
             .filter_map(|node| plan.order.iter().position(|&n| n == node))
             .collect();
         while let Some(p) = stack.pop() {
@@ -709,6 +712,8 @@ struct SlotKinds {
     fixed: Vec<bool>,
     /// The instance whose output it is.
     output_of: Vec<Option<usize>>,
+    /// The node that writes it (none for states and host variables).
+    writer: Vec<Option<Node>>,
 }
 
 impl SlotKinds {
@@ -717,9 +722,16 @@ impl SlotKinds {
         let mut kinds = SlotKinds {
             fixed: vec![false; n],
             output_of: vec![None; n],
+            writer: vec![None; n],
         };
         for v in &body.variables {
             let slots = v.slot..v.slot + v.size;
+            let writer = match v.producer {
+                Producer::Output(i) => Some(Node::Call(i, v.stage)),
+                Producer::Sum(a) => Some(Node::Sum(a)),
+                Producer::State(_) | Producer::Host | Producer::Inherited(_) => None,
+            };
+            kinds.writer[slots.clone()].fill(writer);
             match v.producer {
                 Producer::Host if v.slot != SLOT_TIME && v.slot != SLOT_PHASE => {
                     kinds.fixed[slots].fill(true)
@@ -768,19 +780,6 @@ fn constant_models(body: &Body, plan: &PhasePlan, slots: &SlotKinds) -> Vec<bool
         if !changed {
             return constant;
         }
-    }
-}
-
-/// The node that writes store value `slot` (none for states and host variables).
-fn producer_node(body: &Body, slot: usize) -> Option<Node> {
-    let v = body
-        .variables
-        .iter()
-        .find(|v| slot >= v.slot && slot < v.slot + v.size)?;
-    match v.producer {
-        Producer::Output(i) => Some(Node::Call(i, v.stage)),
-        Producer::Sum(a) => Some(Node::Sum(a)),
-        Producer::State(_) | Producer::Host | Producer::Inherited(_) => None,
     }
 }
 
