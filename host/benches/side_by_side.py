@@ -1,0 +1,160 @@
+#!/usr/bin/env python3
+"""Side-by-side timing of this checkout against another revision, on this noisy machine.
+
+    python3 host/benches/side_by_side.py --base REV [--rounds N] [--case vsb30] [--flight FILE]
+
+Builds REV (release, workspace and the flights bench) in a git worktree under
+target/side-by-side/, builds this checkout, then alternates the two bench binaries for N
+rounds (default 8) so that both sides see the same machine states:
+- for each --case word (default: vsb30 and case06): the bench's single-evaluation figures
+  (full and derivative evaluation, dynamic and static, ns) and the in-memory flight (ms);
+- for each --flight model (default: validation/rocketpy/matched.json without its h_max, rows
+  every 1 s, rtol 1e-4, as validation/rocketpy/timing.py times it): its in-memory flight (us,
+  RTS_BENCH_TIME_MODEL).
+Prints per side the minimum and the median over the rounds of each figure (each round's
+figure is itself the bench's median), and the ratio this / base. Noise only ever adds time,
+so the minima are the steadiest comparison; the medians show the spread.
+
+Standard library only; needs git and cargo.
+"""
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def run(cmd, cwd, env=None, capture=True):
+    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=capture, text=True)
+    if res.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} (in {cwd}) failed:\n{res.stderr if capture else ''}")
+    return res.stdout
+
+
+def bench_binary(tree):
+    """Build the workspace and the flights bench of `tree`; the bench executable's path."""
+    run(["cargo", "build", "--release", "--workspace"], tree, capture=False)
+    out = run(["cargo", "bench", "-p", "rts-host", "--bench", "flights", "--no-run",
+               "--message-format=json"], tree)
+    for line in out.splitlines():
+        try:
+            msg = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
+                and msg["target"]["name"] == "flights":
+            return msg["executable"]
+    sys.exit(f"no bench executable `flights` in {tree}")
+
+
+def worktree(rev):
+    """A worktree of `rev` under target/side-by-side/ (made or moved there)."""
+    sha = run(["git", "rev-parse", "--verify", rev + "^{commit}"], ROOT).strip()
+    path = os.path.join(ROOT, "target", "side-by-side", sha[:12])
+    if not os.path.isdir(path):
+        run(["git", "worktree", "add", "--detach", path, sha], ROOT)
+    return path, sha[:12]
+
+
+def table_row(lines, title):
+    """The first data row after the line starting with `title`, the `± x%` spreads removed."""
+    start = next(k for k, line in enumerate(lines) if line.startswith(title))
+    for line in lines[start + 1:]:
+        fields = re.sub(r"±\s*[0-9.]+%", "", line).split()
+        if fields and fields[0] != "case" and not fields[0].startswith("("):
+            return fields
+    sys.exit(f"no row after {title!r}")
+
+
+def case_figures(binary, cwd, case):
+    out = run([binary, case], cwd, env=dict(os.environ, RTS_BENCH_REPEATS="1"))
+    lines = out.splitlines()
+    flight = table_row(lines, "Flight (run into")
+    derivative = table_row(lines, "One derivative evaluation")
+    memory = table_row(lines, "Flight in memory")
+    return {
+        f"{case} full evaluation, dynamic (ns)": float(flight[5]),
+        f"{case} full evaluation, static (ns)": float(flight[6]),
+        f"{case} derivative evaluation, dynamic (ns)": float(derivative[1]),
+        f"{case} derivative evaluation, static (ns)": float(derivative[2]),
+        f"{case} flight in memory (ms)": float(memory[1]),
+    }
+
+
+def flight_figure(binary, cwd, model, rtol, interval):
+    env = dict(os.environ, RTS_BENCH_TIME_MODEL=model, RTS_BENCH_REPEATS="51")
+    if rtol:
+        env["RTS_BENCH_RTOL"] = rtol
+    if interval:
+        env["RTS_BENCH_INTERVAL"] = interval
+    out = run([binary], cwd, env=env)
+    data = json.loads(out.strip().splitlines()[-1])
+    return {f"{os.path.basename(model)} in memory (us)": 1e6 * data["median_s"]}
+
+
+def timed_rocketpy_model():
+    """matched.json without h_max, written beside it (its data files resolve there)."""
+    here = os.path.join(ROOT, "validation", "rocketpy")
+    with open(os.path.join(here, "matched.json")) as f:
+        model = json.load(f)
+
+    def strip(o):
+        if isinstance(o, dict):
+            o.pop("h_max", None)
+            for v in o.values():
+                strip(v)
+        elif isinstance(o, list):
+            for v in o:
+                strip(v)
+
+    strip(model)
+    path = os.path.join(here, ".side_by_side_matched.json")
+    with open(path, "w") as f:
+        json.dump(model, f)
+    return path
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--base", required=True, help="git revision to compare against")
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--case", action="append", help="bench case filter (repeatable)")
+    ap.add_argument("--flight", action="append", help="flight model for RTS_BENCH_TIME_MODEL")
+    ap.add_argument("--rtol", default="1e-4", help="rtol of the --flight models")
+    ap.add_argument("--interval", default="1.0", help="row interval of the --flight models, s")
+    args = ap.parse_args()
+    cases = args.case or ["vsb30", "case06"]
+    flights = [os.path.abspath(f) for f in args.flight] if args.flight else \
+        [timed_rocketpy_model()]
+    base_tree, base_sha = worktree(args.base)
+    sides = {"base": (bench_binary(base_tree), base_tree), "this": (bench_binary(ROOT), ROOT)}
+    figures = {"base": {}, "this": {}}
+    for r in range(args.rounds):
+        for side, (binary, tree) in sides.items():
+            got = {}
+            for case in cases:
+                got.update(case_figures(binary, tree, case))
+            for model in flights:
+                got.update(flight_figure(binary, tree, model, args.rtol, args.interval))
+            for k, v in got.items():
+                figures[side].setdefault(k, []).append(v)
+        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
+    print(f"base {args.base} ({base_sha}) vs this checkout, {args.rounds} alternating rounds")
+    print(f"{'figure':52} {'base min':>10} {'this min':>10} {'ratio':>6} "
+          f"{'base med':>10} {'this med':>10} {'ratio':>6}")
+    for k in figures["base"]:
+        b, t = figures["base"][k], figures["this"][k]
+        bm, tm = min(b), min(t)
+        bd, td = statistics.median(b), statistics.median(t)
+        digits = 3 if max(b + t) < 10 else 1
+        print(f"{k:52} {bm:10.{digits}f} {tm:10.{digits}f} {tm / bm:6.3f} "
+              f"{bd:10.{digits}f} {td:10.{digits}f} {td / bd:6.3f}")
+
+
+if __name__ == "__main__":
+    main()
