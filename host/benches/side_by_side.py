@@ -36,9 +36,8 @@ def run(cmd, cwd, env=None, capture=True):
     return res.stdout
 
 
-def bench_binary(tree):
-    """Build the workspace and the flights bench of `tree`; the bench executable's path."""
-    run(["cargo", "build", "--release", "--workspace"], tree, capture=False)
+def bench_executable(tree):
+    """Build (if needed) and locate the bench binary of host/benches/flights.rs in `tree`."""
     out = run(["cargo", "bench", "-p", "rts-host", "--bench", "flights", "--no-run",
                "--message-format=json"], tree)
     for line in out.splitlines():
@@ -50,6 +49,13 @@ def bench_binary(tree):
                 and msg["target"]["name"] == "flights":
             return msg["executable"]
     sys.exit(f"no bench executable `flights` in {tree}")
+
+
+def bench_binary(tree):
+    """Build the workspace (the plugin libraries) and the flights bench of `tree`; the bench
+    executable's path."""
+    run(["cargo", "build", "--release", "--workspace"], tree, capture=False)
+    return bench_executable(tree)
 
 
 def worktree(rev):

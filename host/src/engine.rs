@@ -227,11 +227,7 @@ impl Evaluator {
         dydt: &mut [f64],
     ) -> Result<(), RunError> {
         self.states_to_store(y);
-        self.current = false;
-        self.evaluations += 1;
-        self.store[SLOT_TIME] = t;
-        self.store[SLOT_PHASE] = self.phase as f64;
-        dydt.fill(0.0);
+        self.begin_evaluation(t, dydt);
         self.run_nodes(t, dydt, Pass::Derivatives)?;
         self.last_dydt.copy_from_slice(dydt);
         self.current_phase = self.phase;
@@ -343,11 +339,7 @@ impl Evaluator {
             return self.evaluate(t, y, dydt);
         }
         self.states_to_store(y);
-        self.current = false;
-        self.evaluations += 1;
-        self.store[SLOT_TIME] = t;
-        self.store[SLOT_PHASE] = self.phase as f64;
-        dydt.fill(0.0);
+        self.begin_evaluation(t, dydt);
         self.run_nodes(t, dydt, Pass::Cone(cone.index))
     }
 
@@ -370,12 +362,18 @@ impl Evaluator {
         self.evaluate(t, y, dydt)
     }
 
-    fn run_order(&mut self, t: f64, dydt: &mut [f64], initialise: bool) -> Result<(), RunError> {
+    /// Count an evaluation at time `t` (s) and set the host variables; the store no longer
+    /// holds a finished evaluation and `dydt` starts at zero.
+    fn begin_evaluation(&mut self, t: f64, dydt: &mut [f64]) {
         self.current = false;
         self.evaluations += 1;
         self.store[SLOT_TIME] = t;
         self.store[SLOT_PHASE] = self.phase as f64;
         dydt.fill(0.0);
+    }
+
+    fn run_order(&mut self, t: f64, dydt: &mut [f64], initialise: bool) -> Result<(), RunError> {
+        self.begin_evaluation(t, dydt);
         self.run_nodes(
             t,
             dydt,

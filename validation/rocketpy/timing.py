@@ -46,6 +46,8 @@ ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 
 import compare  # noqa: E402  (the rocket, environment and rts runner of compare.py)
+sys.path.insert(0, os.path.join(ROOT, "host", "benches"))
+from side_by_side import bench_executable  # noqa: E402  (locates the flights bench binary)
 from rocketpy import Flight  # noqa: E402
 
 MODEL = os.path.join(HERE, "matched.json")
@@ -57,25 +59,6 @@ RPY_RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 # RocketPy's default Flight tolerances (rtol 1e-6 with these absolute tolerances)
 RPY_DEFAULT_RTOL = 1e-6
 RPY_DEFAULT_ATOL = 6 * [1e-3] + 4 * [1e-6] + 3 * [1e-3]
-
-
-def bench_executable():
-    """Build (if needed) and locate the bench binary of host/benches/flights.rs."""
-    res = subprocess.run(
-        ["cargo", "bench", "-p", "rts-host", "--bench", "flights", "--no-run",
-         "--message-format=json"],
-        cwd=ROOT, capture_output=True, text=True)
-    if res.returncode != 0:
-        sys.exit(f"cargo bench --no-run failed:\n{res.stderr}")
-    for line in res.stdout.splitlines():
-        try:
-            msg = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
-                and msg["target"]["name"] == "flights":
-            return msg["executable"]
-    sys.exit("no bench executable `flights` in cargo's output")
 
 
 def timed_model():
@@ -149,7 +132,7 @@ def main():
     global TIMED_MODEL
     TIMED_MODEL = timed_model()
 
-    exe = bench_executable()
+    exe = bench_executable(ROOT)
     print(f"rts bench binary: {exe}")
 
     # ------------------------------------------------------------------ rts
