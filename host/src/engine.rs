@@ -703,13 +703,12 @@ enum Pass {
     Constants,
 }
 
-/// What each store slot holds, for finding the constant models.
+/// What each store slot holds: for the cones (who writes it) and the constant models (whether
+/// it can change).
 struct SlotKinds {
     /// Fixed for the whole flight of the body once it starts: the host's constants (not
     /// `sim.time`, `sim.phase`) and the values inherited at the separation event.
     fixed: Vec<bool>,
-    /// The instance whose output it is.
-    output_of: Vec<Option<usize>>,
     /// The node that writes it (none for states and host variables).
     writer: Vec<Option<Node>>,
 }
@@ -719,7 +718,6 @@ impl SlotKinds {
         let n = body.initial_store.len();
         let mut kinds = SlotKinds {
             fixed: vec![false; n],
-            output_of: vec![None; n],
             writer: vec![None; n],
         };
         for v in &body.variables {
@@ -730,14 +728,12 @@ impl SlotKinds {
                 Producer::State(_) | Producer::Host | Producer::Inherited(_) => None,
             };
             kinds.writer[slots.clone()].fill(writer);
-            match v.producer {
-                Producer::Host if v.slot != SLOT_TIME && v.slot != SLOT_PHASE => {
-                    kinds.fixed[slots].fill(true)
-                }
-                Producer::Inherited(_) => kinds.fixed[slots].fill(true),
-                Producer::Output(i) => kinds.output_of[slots].fill(Some(i)),
-                Producer::Host | Producer::State(_) | Producer::Sum(_) => {}
-            }
+            let fixed = match v.producer {
+                Producer::Host => v.slot != SLOT_TIME && v.slot != SLOT_PHASE,
+                Producer::Inherited(_) => true,
+                Producer::Output(_) | Producer::State(_) | Producer::Sum(_) => false,
+            };
+            kinds.fixed[slots].fill(fixed);
         }
         kinds
     }
@@ -768,7 +764,9 @@ fn constant_models(body: &Body, plan: &PhasePlan, slots: &SlotKinds) -> Vec<bool
                 .flat_map(|ip| ip.offset..ip.offset + ip.size)
                 .any(|k| {
                     let src = plan.gather[i][k] as usize;
-                    !slots.fixed[src] && !slots.output_of[src].is_some_and(|j| constant[j])
+                    let from_constant =
+                        matches!(slots.writer[src], Some(Node::Call(j, _)) if constant[j]);
+                    !slots.fixed[src] && !from_constant
                 });
             if varies {
                 constant[i] = false;
