@@ -10,7 +10,9 @@
 
 use std::path::Path;
 
-use rts_tests::{expect_exit, plugin_dir, read_summary, run_rts, workspace_root, TempDir};
+use rts_tests::{
+    col as column, expect_exit, plugin_dir, read_summary, run_rts, workspace_root, Table, TempDir,
+};
 use serde_json::Value;
 
 fn fly(model: &Value, dir: &Path) -> Value {
@@ -88,6 +90,39 @@ fn derivative_stages_give_the_same_flight_vlm1() {
 #[test]
 fn derivative_stages_give_the_same_flight_vsb30() {
     same_flight("flight-models/vsb30/vsb30.json");
+}
+
+/// `counter` (sample_count: no inputs, its output changed only by its discrete update every
+/// 0.25 s) and `twice` (gain, reading it) declare themselves time-invariant: they run at the
+/// phase start and after each update only. Every row must show the samples taken so far and
+/// twice that (a stale constant would keep the phase start's 1 and 2), and the flight must be
+/// bitwise that of every model at every evaluation.
+#[test]
+fn constant_models_follow_every_discrete_update() {
+    let relative = "tests/fixtures/constant_after_discrete_update.json";
+    same_flight(relative);
+    let model: Value =
+        serde_json::from_str(&std::fs::read_to_string(workspace_root().join(relative)).unwrap())
+            .unwrap();
+    let dir = TempDir::new("constant-after-discrete-update");
+    fly(&model, dir.path());
+    let csv = Table::read(&dir.path().join("out").join("vehicle.csv"));
+    let (t, count, twice) = (
+        column(&csv, "sim.time"),
+        column(&csv, "counter.count"),
+        column(&csv, "twice.scaled"),
+    );
+    let mut distinct = Vec::new();
+    for row in &csv.rows {
+        // Samples at 0, 0.25, ...: a row at a sample time shows the value after it.
+        let expected = (row[t] / 0.25 + 1e-9).floor() + 1.0;
+        assert_eq!(row[count], expected, "count at t = {}", row[t]);
+        assert_eq!(row[twice], 2.0 * expected, "twice at t = {}", row[t]);
+        if distinct.last() != Some(&row[count]) {
+            distinct.push(row[count]);
+        }
+    }
+    assert_eq!(distinct, [1.0, 2.0, 3.0, 4.0, 5.0]);
 }
 
 /// Graph evaluations the host made beyond the integrator's (initialisation, phase ends, event

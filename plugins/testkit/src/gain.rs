@@ -88,6 +88,7 @@ impl Gain {
     fn create(ctx: &CreateContext<'_>, d: &mut Declarer) -> Result<Box<dyn Model>, ModelError> {
         let p: Params = ctx.params()?;
         check_finite("gain", p.gain)?;
+        d.time_invariant();
         check_port_name("input_name", &p.input_name)?;
         check_port_name("output_name", &p.output_name)?;
         if !(1..=MAX_SIZE).contains(&p.size) {

@@ -24,6 +24,7 @@ pub mod exponential;
 pub mod faults;
 pub mod gain;
 pub mod launch_velocity;
+pub mod sample_count;
 pub mod sample_hold;
 mod shape;
 pub mod step_rate;
@@ -42,6 +43,7 @@ pub static LIBRARY: Library = Library {
         faults::NAN_AFTER,
         faults::DOMAIN_ABOVE,
         sample_hold::SAMPLE_HOLD,
+        sample_count::SAMPLE_COUNT,
         constant_force::CONSTANT_FORCE,
         launch_velocity::LAUNCH_VELOCITY,
         step_rate::STEP_RATE,
