@@ -6,7 +6,7 @@ use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
-use crate::wiring::{Body, Node, PhasePlan, Producer, SLOT_PHASE, SLOT_TIME};
+use crate::wiring::{upstream_of, Body, Node, PhasePlan, Producer, SLOT_PHASE, SLOT_TIME};
 
 /// A body with its store, ready to evaluate.
 pub struct Evaluator {
@@ -285,18 +285,11 @@ impl Evaluator {
             return ConeId { phase, index };
         }
         let plan = &self.body.phases[phase];
-        let mut needed = vec![false; plan.order.len()];
-        let mut stack: Vec<usize> = slots
+        let writers = slots
             .iter()
             .filter_map(|&slot| self.slots.writer[slot])
-            .filter_map(|node| plan.order.iter().position(|&n| n == node))
-            .collect();
-        while let Some(p) = stack.pop() {
-            if !needed[p] {
-                needed[p] = true;
-                stack.extend(plan.sources[p].iter().map(|&q| q as usize));
-            }
-        }
+            .filter_map(|node| plan.order.iter().position(|&n| n == node));
+        let needed = upstream_of(&plan.sources, writers);
         let nodes: Vec<Node> = plan
             .order
             .iter()

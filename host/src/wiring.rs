@@ -806,7 +806,6 @@ impl Ctx<'_> {
                 Vec::new()
             }
         };
-        let for_derivatives = derivative_nodes(&order, &edges, self.layouts);
         let position: BTreeMap<Node, u32> = order
             .iter()
             .enumerate()
@@ -820,6 +819,13 @@ impl Ctx<'_> {
                 }
             }
         }
+        // The stages of the models with states and everything they read.
+        let stateful = order
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| matches!(n, Node::Call(i, _) if self.layouts[*i].n_states > 0))
+            .map(|(p, _)| p);
+        let for_derivatives = upstream_of(&sources, stateful);
         let mut derivative_models = vec![false; n];
         for (node, &needed) in order.iter().zip(&for_derivatives) {
             if let (Node::Call(i, _), true) = (node, needed) {
@@ -1124,33 +1130,19 @@ impl Ctx<'_> {
     }
 }
 
-/// For each node of `order`: whether a model with states depends on it (or it is one), by a
-/// backward walk of the edges from every stage of the stateful models.
-fn derivative_nodes(
-    order: &[Node],
-    edges: &BTreeMap<Node, Vec<(Node, String)>>,
-    layouts: &[InstanceLayout],
-) -> Vec<bool> {
-    let mut sources_of: BTreeMap<Node, Vec<Node>> = BTreeMap::new();
-    for (from, tos) in edges {
-        for (to, _) in tos {
-            sources_of.entry(*to).or_default().push(*from);
+/// For each node of a phase's order: whether it is one of `targets` (positions in the order)
+/// or one of them reads it, directly or not: a backward walk of `sources` (per node, the
+/// positions of the nodes it reads, [`PhasePlan::sources`]).
+pub fn upstream_of(sources: &[Vec<u32>], targets: impl IntoIterator<Item = usize>) -> Vec<bool> {
+    let mut needed = vec![false; sources.len()];
+    let mut stack: Vec<usize> = targets.into_iter().collect();
+    while let Some(p) = stack.pop() {
+        if !needed[p] {
+            needed[p] = true;
+            stack.extend(sources[p].iter().map(|&q| q as usize));
         }
     }
-    let mut needed: BTreeSet<Node> = BTreeSet::new();
-    let mut stack: Vec<Node> = order
-        .iter()
-        .copied()
-        .filter(|n| matches!(n, Node::Call(i, _) if layouts[*i].n_states > 0))
-        .collect();
-    while let Some(n) = stack.pop() {
-        if needed.insert(n) {
-            if let Some(sources) = sources_of.get(&n) {
-                stack.extend(sources.iter().copied());
-            }
-        }
-    }
-    order.iter().map(|n| needed.contains(n)).collect()
+    needed
 }
 
 /// Kahn's algorithm, ties broken by node order (accumulators as soon as ready, then JSON
