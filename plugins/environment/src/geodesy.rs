@@ -100,8 +100,7 @@ impl Ellipsoid {
     /// the axis) rather than from sin_cos of the angles: equal to round-off (tested: entries
     /// within 4e-16 of `dcm_ned_from_ecef`), one sin_cos for the whole matrix at most.
     pub fn ecef_to_geodetic_ned(&self, r: &Vector3<f64>) -> (Geodetic, Matrix3<f64>) {
-        let (g, lat_trig) = self.geodetic_and_trig(r);
-        let p = r.x.hypot(r.y);
+        let (g, lat_trig, p) = self.geodetic_and_trig(r);
         let (sin_lon, cos_lon) = if p > 0.0 && p.is_finite() {
             (r.y / p, r.x / p)
         } else {
@@ -124,15 +123,18 @@ impl Ellipsoid {
         )
     }
 
-    /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`]
-    /// and, off the special cases (beyond 2a/epsilon, spheres, the equatorial plane inside the
-    /// evolute), the sine and cosine of the latitude, `None` in those cases.
+    /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`],
+    /// off the special cases (beyond 2a/epsilon, spheres, the equatorial plane inside the
+    /// evolute) the sine and cosine of the latitude (`None` in those cases), and the distance
+    /// from the axis `hypot(x, y)` (m).
     #[inline]
-    fn geodetic_and_trig(&self, r: &Vector3<f64>) -> (Geodetic, Option<(f64, f64)>) {
+    fn geodetic_and_trig(&self, r: &Vector3<f64>) -> (Geodetic, Option<(f64, f64)>, f64) {
         let (x, y, z) = (r.x, r.y, r.z);
         let p = x.hypot(y);
         let longitude = y.atan2(x);
-        let dist = p.hypot(z);
+        // The distance from the centre only where it is used: beyond 2a/epsilon (never
+        // within `p + |z|` of it or less) and on spheres.
+        let dist = || p.hypot(z);
         let e2 = self.e2();
         let e4 = e2 * e2;
         let e2m = (1.0 - self.f) * (1.0 - self.f);
@@ -140,10 +142,11 @@ impl Ellipsoid {
 
         let (latitude, height);
         let mut lat_trig = None;
-        if dist > max_radius {
+        if p + z.abs() > max_radius && dist() > max_radius {
             latitude = (0.5 * z).atan2((0.5 * x).hypot(0.5 * y));
-            height = dist;
+            height = dist();
         } else if e4 == 0.0 {
+            let dist = dist();
             latitude = if dist == 0.0 { FRAC_PI_2 } else { z.atan2(p) };
             height = dist - self.a;
         } else {
@@ -201,6 +204,7 @@ impl Ellipsoid {
                 height,
             },
             lat_trig,
+            p,
         )
     }
 }

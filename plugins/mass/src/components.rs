@@ -44,6 +44,10 @@
 //!                  + m_i ( 2 (r_i . dr_i/dt) 1 - dr_i/dt r_i^T - r_i dr_i/dt^T ) ]
 //! ```
 //!
+//! The fixed components enter these sums as one: their total mass at their common CM with the
+//! group's inertia about it, formed once at creation (equal to the member-by-member sums to
+//! rounding; an evaluation then costs one term per propellant component plus one).
+//!
 //! `dI/dt` is the rate of the inertia about the current CM as seen in body axes, including the
 //! CM's motion through the structure. (The CM-motion part of `dr_i/dt` contributes
 //! `sum m_i (...)` terms that cancel because `sum m_i r_i = 0`; it is computed anyway, as the
@@ -343,6 +347,63 @@ fn accumulate(sums: &mut [f64; 8], y: f64, z: f64, n: Now, d: Rates) {
 /// The off-diagonal pairs (a, b), a < b, of a 3x3 tensor as row-major indices (3a + b, 3b + a).
 const PAIRS: [(usize, usize, usize, usize); 3] = [(0, 1, 1, 3), (0, 2, 2, 6), (1, 2, 5, 7)];
 
+/// The components with every fixed one merged into one fixed component, placed first: their
+/// total mass at their common CM, with the inertia of the group about that CM (the
+/// parallel-axis theorem applied once, at creation). About any point the group's inertia
+/// and its rate as the composite CM moves are those of its members summed (exact in real
+/// arithmetic: the sums are linear in each member's mass moment), so an evaluation sums over
+/// the propellant components and one fixed term instead of every component. A single fixed
+/// component is kept as given.
+fn merge_fixed(components: Vec<Component>) -> Vec<Component> {
+    let (fixed, mut rest): (Vec<Component>, Vec<Component>) = components
+        .into_iter()
+        .partition(|c| matches!(c.source, Source::Fixed(_)));
+    if fixed.len() < 2 {
+        rest.splice(0..0, fixed);
+        return rest;
+    }
+    let mass_of = |c: &Component| match c.source {
+        Source::Fixed(m) => m,
+        Source::Propellant { .. } => 0.0,
+    };
+    let mut sums = [0.0; 4];
+    for c in &fixed {
+        let m = mass_of(c);
+        sums[0] += m;
+        sums[1] += m * c.x_full;
+        sums[2] += m * c.y;
+        sums[3] += m * c.z;
+    }
+    let [m_sum, mx, my, mz] = sums;
+    let (x, y, z) = (mx / m_sum, my / m_sum, mz / m_sum);
+    let mut j = [0.0; 9];
+    for c in &fixed {
+        let m = mass_of(c);
+        let r = [-(c.x_full - x), c.y - y, c.z - z];
+        let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        for a in 0..3 {
+            for b in 0..3 {
+                let delta = if a == b { 1.0 } else { 0.0 };
+                j[3 * a + b] += c.j_full[3 * a + b] + m * (delta * rr - r[a] * r[b]);
+            }
+        }
+    }
+    let merged = Component {
+        name: "fixed components".to_string(),
+        source: Source::Fixed(m_sum),
+        x_full: x,
+        x_empty: x,
+        dx: 0.0,
+        y,
+        z,
+        j_full: j,
+        j_empty: j,
+        dj: [0.0; 9],
+    };
+    rest.insert(0, merged);
+    rest
+}
+
 /// An instance of kind `component_mass`.
 pub struct ComponentMass {
     components: Vec<Component>,
@@ -620,6 +681,7 @@ impl ComponentMass {
                 dj,
             });
         }
+        let components = merge_fixed(components);
         let (prefix_len, prefix) = Self::fixed_prefix(&components);
         let symmetric = components.iter().all(|c| {
             PAIRS
@@ -670,9 +732,9 @@ impl ComponentMass {
     }
 
     /// Mass (kg), CM station (m) and inertia about the CM (kg*m^2, body axes) with each
-    /// propellant component's mass from `mass_of` (kg). The same floating-point operations
-    /// in the same order as the sums written out in the module documentation: the sums over
-    /// the leading fixed components are precomputed ([`ComponentMass::fixed_prefix`]), the
+    /// propellant component's mass from `mass_of` (kg). The sums written out in the module
+    /// documentation over the components as merged ([`merge_fixed`]): the sums over the
+    /// leading fixed components are precomputed ([`ComponentMass::fixed_prefix`]), the
     /// term `m (delta rr - r_a r_b)` of an off-diagonal pair is formed once for both of its
     /// elements, and with [`ComponentMass::symmetric`] the lower triangle is the mirror of
     /// the upper one.
@@ -730,7 +792,7 @@ impl ComponentMass {
 
     /// Mass rate (kg/s), CM station rate (m/s) and inertia rate (kg*m^2/s, body axes) with
     /// each propellant component's mass and flow from `values` (kg, kg/s >= 0 leaving). The
-    /// same values as the sums written out in the module documentation, in the same order:
+    /// sums written out in the module documentation over the components as merged:
     /// besides what [`ComponentMass::compose`] shares, the term of a fixed component (no
     /// dm/dt, dx/dt or dJ/dt) is `m dS/dt` alone (`0 + 0 S` is +0 for a finite `S`, and a
     /// sum started at +0 never becomes -0, so leaving it out changes no bit), and `dS/dt` of
@@ -1257,15 +1319,17 @@ mod tests {
         (s[0], xc, inertia, s[4], xc_dot, rate)
     }
 
-    /// The model's outputs equal the composition as first written bit for bit (the
-    /// precomputed sums, the shared off-diagonal terms, the mirrored triangle and the bare
-    /// `m dS/dt` of fixed components change no bit: see `compose` and `compose_rates`), for
+    /// The model's outputs equal the composition as first written, term by term over every
+    /// component, to rounding (the merged fixed components reorder the sums and form the
+    /// group's parallel-axis terms about its own CM: measured 2.2e-16 for the inertia and
+    /// 1.2e-15 for its rate, relative to the largest element; bound 1e-14, about 50 ulps; the
+    /// masses and stations came out bit for bit here), for
     /// a vehicle with exactly symmetric tensors (mirrored path) and one whose tensor is
     /// symmetric only to 3e-16 relative (full path), with fixed components before, between
     /// and after two propellant components, offsets, products of inertia, and propellant
     /// masses from beyond empty to full at flows of either sign and zero.
     #[test]
-    fn outputs_equal_the_composition_as_first_written_bit_for_bit() {
+    fn outputs_equal_the_composition_as_first_written_to_rounding() {
         let sym = [8.0, 0.3, -0.2, 0.3, 300.0, 0.5, -0.2, 0.5, 304.0];
         let mut asym = sym;
         asym[3] = 0.3 + 1e-13;
@@ -1325,6 +1389,7 @@ mod tests {
             let params: Vec<_> = comps.iter().enumerate().map(|(k, c)| c.params(k)).collect();
             let inst = create(json!({ "components": params }));
             let mut cases = 0;
+            let mut worst = [0.0_f64; 6];
             for g in [-0.5, 0.0, 1e-3, 137.25, 333.3, 499.999, 500.0] {
                 for t in [0.0, 12.5, 80.0] {
                     for (gf, tf) in [(40.0, 3.0), (0.0, 0.0), (-2.0, 1.0)] {
@@ -1342,22 +1407,32 @@ mod tests {
                             "grain" => (g, gf),
                             _ => (t, tf),
                         });
-                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         let ctx = format!("grain {g} kg at {gf} kg/s, tank {t} kg at {tf} kg/s");
-                        assert_eq!(out.scalar("mass").to_bits(), want.0.to_bits(), "{ctx}");
-                        assert_eq!(
-                            out.scalar("cm_station").to_bits(),
-                            want.1.to_bits(),
-                            "{ctx}"
-                        );
-                        assert_eq!(bits(out.get("inertia")), bits(&want.2), "{ctx}");
-                        assert_eq!(out.scalar("mass_rate").to_bits(), want.3.to_bits(), "{ctx}");
-                        assert_eq!(
-                            out.scalar("cm_station_rate").to_bits(),
-                            want.4.to_bits(),
-                            "{ctx}"
-                        );
-                        assert_eq!(bits(out.get("inertia_rate")), bits(&want.5), "{ctx}");
+                        // Relative to the largest element of the same output (0 when it is all
+                        // zero, as at zero flow, where both are exactly zero).
+                        let scaled = |got: &[f64], want: &[f64]| {
+                            let scale = want.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+                            let e = got
+                                .iter()
+                                .zip(want)
+                                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+                            if scale > 0.0 {
+                                e / scale
+                            } else {
+                                e
+                            }
+                        };
+                        let errors = [
+                            scaled(&[out.scalar("mass")], &[want.0]),
+                            scaled(&[out.scalar("cm_station")], &[want.1]),
+                            scaled(out.get("inertia"), &want.2),
+                            scaled(&[out.scalar("mass_rate")], &[want.3]),
+                            scaled(&[out.scalar("cm_station_rate")], &[want.4]),
+                            scaled(out.get("inertia_rate"), &want.5),
+                        ];
+                        for (k, e) in errors.into_iter().enumerate() {
+                            worst[k] = worst[k].max(e);
+                        }
                         // The asymmetric structure makes the composite asymmetric too.
                         let i = out.get("inertia");
                         assert_eq!(i[1] == i[3], want_symmetric, "{ctx}");
@@ -1366,6 +1441,8 @@ mod tests {
                 }
             }
             assert_eq!(cases, 63);
+            println!("symmetric {want_symmetric}: worst relative differences {worst:?}");
+            assert!(worst.iter().all(|&e| e <= 1e-14), "{worst:?}");
         }
     }
 
