@@ -184,3 +184,44 @@ fn accepted_steps_cost_no_extra_evaluation() {
         assert!(checked > 0, "{relative}: no body with 200 steps");
     }
 }
+
+/// An integrator starting where the host last evaluated (a phase start, a restart at a
+/// breakpoint) gets that evaluation's derivatives without evaluating again; anywhere else it
+/// evaluates, and evaluating at the first point again gives bitwise the reused derivatives.
+#[test]
+fn the_first_stage_reuses_the_held_evaluation() {
+    use rts_host::engine::Evaluator;
+    use rts_host::loader::{LoadedLibrary, Registry};
+    use rts_host::run::{prepare, Prepared};
+
+    let mut registry = Registry::new();
+    for lib in [
+        &rts_environment::LIBRARY,
+        &rts_mass::LIBRARY,
+        &rts_aerodynamics::LIBRARY,
+        &rts_dynamics::LIBRARY,
+        &rts_auxiliary::LIBRARY,
+    ] {
+        registry.push(LoadedLibrary::linked(lib));
+    }
+    let case = "flight-models/nesc/case06_sphere_ellipsoidal.json";
+    let flight = rts_host::config::load(&workspace_root().join(case)).unwrap();
+    let t0 = flight.model.start_time;
+    let Prepared { bodies, .. } = prepare(flight, registry).unwrap();
+    let (body, _) = bodies.into_iter().next().unwrap();
+    let mut ev = Evaluator::new(body);
+    let n = ev.body.n_states;
+    let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
+    ev.states_from_store(&mut y);
+    ev.initialise(t0, &mut y, &mut dydt).unwrap();
+    let held = ev.evaluations;
+    let mut reused = vec![f64::NAN; n];
+    ev.evaluate_derivatives(t0, &y, &mut reused).unwrap();
+    assert_eq!(ev.evaluations, held, "the held evaluation was not reused");
+    ev.evaluate_derivatives(t0 + 0.01, &y, &mut dydt).unwrap();
+    let mut again = vec![f64::NAN; n];
+    ev.evaluate_derivatives(t0, &y, &mut again).unwrap();
+    assert_eq!(ev.evaluations, held + 2);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&reused), bits(&again));
+}

@@ -35,13 +35,75 @@ pub struct Evaluator {
     current_phase: usize,
     /// The state derivatives of that evaluation.
     last_dydt: Vec<f64>,
-    /// Per phase, what each pass calls and checks.
-    passes: Vec<PhasePasses>,
+    /// What each pass of each phase calls and checks, and what each store slot holds.
+    schedule: Schedule,
     /// The phase whose constant models' outputs ([`PhasePasses::constants`]) the store holds;
     /// none after a call that may change a model (an event, a discrete update).
     constants_of: Option<usize>,
-    /// What each store slot holds.
+}
+
+/// What evaluating a wired body runs besides its models: per phase, what each pass calls and
+/// checks (with the cones asked for), and what each store slot holds. Derived from the wiring
+/// alone, so built with it ([`Schedule::of`], at preparation, with the cones a run will ask
+/// for); an [`Evaluator`] of a body without one builds it.
+pub struct Schedule {
+    passes: Vec<PhasePasses>,
     slots: SlotKinds,
+}
+
+impl Schedule {
+    /// The schedule of `body` as wired (its plan must not change afterwards).
+    pub fn of(body: &Body) -> Self {
+        let slots = SlotKinds::of(body);
+        let passes = body
+            .phases
+            .iter()
+            .map(|plan| PhasePasses::of(body, plan, &slots))
+            .collect();
+        Schedule { passes, slots }
+    }
+
+    /// The partial evaluation of phase `phase` of `body` (this schedule's body) that computes
+    /// the store values `slots`: the nodes producing them and everything those read, directly
+    /// or not (a backward walk of the phase's dependency edges), in call order. States and
+    /// host variables need no node. Asking again for the same slots returns the same cone.
+    pub fn cone(&mut self, body: &Body, phase: usize, slots: &[usize]) -> ConeId {
+        let passes = &mut self.passes[phase];
+        if let Some(index) = passes.cones.iter().position(|c| c.slots == slots) {
+            return ConeId { phase, index };
+        }
+        let plan = &body.phases[phase];
+        let writers = slots
+            .iter()
+            .filter_map(|&slot| self.slots.writer[slot])
+            .filter_map(|node| plan.order.iter().position(|&n| n == node));
+        let needed = upstream_of(&plan.sources, writers);
+        let nodes: Vec<Node> = plan
+            .order
+            .iter()
+            .zip(&needed)
+            .filter(|(n, &needed)| needed && !passes.constants.contains(n))
+            .map(|(&n, _)| n)
+            .collect();
+        let mut checked: Vec<usize> = nodes
+            .iter()
+            .filter_map(|n| match *n {
+                Node::Call(i, _) => Some(i),
+                Node::Sum(_) => None,
+            })
+            .collect();
+        checked.sort_unstable();
+        checked.dedup();
+        passes.cones.push(Cone {
+            slots: slots.to_vec(),
+            nodes,
+            checked,
+        });
+        ConeId {
+            phase,
+            index: passes.cones.len() - 1,
+        }
+    }
 }
 
 /// The nodes each pass of one phase runs, in call order, and the instances whose outputs and
@@ -125,17 +187,12 @@ impl PhasePasses {
 }
 
 impl Evaluator {
-    /// Prepare `body` for evaluation.
-    pub fn new(body: Body) -> Self {
+    /// Prepare `body` for evaluation (with the schedule built at its preparation, if any).
+    pub fn new(mut body: Body) -> Self {
         let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
         let n = body.layouts.len();
         let n_states = body.n_states;
-        let slots = SlotKinds::of(&body);
-        let passes = body
-            .phases
-            .iter()
-            .map(|plan| PhasePasses::of(&body, plan, &slots))
-            .collect();
+        let schedule = body.schedule.take().unwrap_or_else(|| Schedule::of(&body));
         Evaluator {
             store: body.initial_store.clone(),
             body,
@@ -147,9 +204,8 @@ impl Evaluator {
             partial: false,
             current_phase: 0,
             last_dydt: vec![0.0; n_states],
-            passes,
+            schedule,
             constants_of: None,
-            slots,
         }
     }
 
@@ -219,13 +275,20 @@ impl Evaluator {
 
     /// The state derivatives at (t, y): only the models they need run (the integrator's trial
     /// stages); the store's other outputs are left as they were. [`Evaluator::evaluate_cached`]
-    /// at the same point completes it.
+    /// at the same point completes it. When the store already holds the evaluation at (t, y)
+    /// (an integrator starting where the host last evaluated: a phase start, a restart at a
+    /// breakpoint), its derivatives are copied instead: the models are pure functions of
+    /// their inputs and states here, so the evaluation would give the same bits.
     pub fn evaluate_derivatives(
         &mut self,
         t: f64,
         y: &[f64],
         dydt: &mut [f64],
     ) -> Result<(), RunError> {
+        if self.holds(t, y) {
+            dydt.copy_from_slice(&self.last_dydt);
+            return Ok(());
+        }
         self.states_to_store(y);
         self.begin_evaluation(t, dydt);
         self.run_nodes(t, dydt, Pass::Derivatives)?;
@@ -271,7 +334,7 @@ impl Evaluator {
     /// The nodes an integrator stage runs in the current phase ([`Evaluator::evaluate_derivatives`]):
     /// those the state derivatives need, without the phase's constant models.
     pub fn stage_nodes(&self) -> &[Node] {
-        &self.passes[self.phase].derivatives
+        &self.schedule.passes[self.phase].derivatives
     }
 
     /// The partial evaluation of the current phase that computes the store values `slots`:
@@ -279,42 +342,7 @@ impl Evaluator {
     /// of the phase's dependency edges), in call order. States and host variables need no
     /// node. Asking again for the same slots returns the same cone.
     pub fn cone(&mut self, slots: &[usize]) -> ConeId {
-        let phase = self.phase;
-        let passes = &mut self.passes[phase];
-        if let Some(index) = passes.cones.iter().position(|c| c.slots == slots) {
-            return ConeId { phase, index };
-        }
-        let plan = &self.body.phases[phase];
-        let writers = slots
-            .iter()
-            .filter_map(|&slot| self.slots.writer[slot])
-            .filter_map(|node| plan.order.iter().position(|&n| n == node));
-        let needed = upstream_of(&plan.sources, writers);
-        let nodes: Vec<Node> = plan
-            .order
-            .iter()
-            .zip(&needed)
-            .filter(|(n, &needed)| needed && !passes.constants.contains(n))
-            .map(|(&n, _)| n)
-            .collect();
-        let mut checked: Vec<usize> = nodes
-            .iter()
-            .filter_map(|n| match *n {
-                Node::Call(i, _) => Some(i),
-                Node::Sum(_) => None,
-            })
-            .collect();
-        checked.sort_unstable();
-        checked.dedup();
-        passes.cones.push(Cone {
-            slots: slots.to_vec(),
-            nodes,
-            checked,
-        });
-        ConeId {
-            phase,
-            index: passes.cones.len() - 1,
-        }
+        self.schedule.cone(&self.body, self.phase, slots)
     }
 
     /// Evaluate only the models of `cone` at (t, y) (the store values it was made for and
@@ -400,7 +428,7 @@ impl Evaluator {
         }
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
-        for &node in self.passes[self.phase].nodes(pass) {
+        for &node in self.schedule.passes[self.phase].nodes(pass) {
             match node {
                 Node::Sum(a) => {
                     let acc = &self.body.accumulators[a];
@@ -461,7 +489,7 @@ impl Evaluator {
     }
 
     fn check_finite(&self, t: f64, dydt: &[f64], pass: Pass) -> Result<(), RunError> {
-        for &i in self.passes[self.phase].checked(pass) {
+        for &i in self.schedule.passes[self.phase].checked(pass) {
             let l = &self.body.layouts[i];
             let derivatives = l.y_offset..l.y_offset + l.n_states;
             if l.finite_outputs

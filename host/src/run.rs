@@ -7,7 +7,7 @@ use rts_plugin_api::LogSink;
 use serde::Serialize;
 
 use crate::config::{CrossingDirection, LoadedFlightModel, Method};
-use crate::engine::{ConeId, Evaluator, System};
+use crate::engine::{ConeId, Evaluator, Schedule, System};
 use crate::error::{HostError, RunError, WiringError, WiringProblem};
 use crate::integrator::{
     locate_crossing, Dopri5, IntegratorError, Rk4, Stats, StepLimits, Stepper, Tolerances,
@@ -107,7 +107,12 @@ pub fn prepare_logging(
                 }
                 let out = &flight.model.output;
                 match select_columns(&body, &out.variables, out.column_names) {
-                    Ok(cols) => bodies.push((body, cols)),
+                    Ok(cols) => {
+                        let partial = flight.model.integrator.stage_models
+                            == crate::config::StageModels::Derivatives;
+                        body.schedule = Some(schedule_of(&body, &cols.slots, partial));
+                        bodies.push((body, cols));
+                    }
                     Err(mut p) => problems.append(&mut p),
                 }
             }
@@ -125,6 +130,38 @@ pub fn prepare_logging(
             path: flight.path.clone(),
             problems,
         })
+    }
+}
+
+/// The evaluation schedule of a wired body, with the cones its flight will ask for when
+/// `partial` (`stage_models` = `derivatives`): in every phase, that of the output columns
+/// `columns` (rows) and that of each crossing's variable (its location).
+fn schedule_of(body: &Body, columns: &[usize], partial: bool) -> Schedule {
+    let mut schedule = Schedule::of(body);
+    if partial {
+        let mut slots = Vec::new();
+        for (k, plan) in body.phases.iter().enumerate() {
+            schedule.cone(body, k, columns);
+            slots.clear();
+            crossing_slots(&plan.until, &mut slots);
+            for &slot in &slots {
+                schedule.cone(body, k, &[slot]);
+            }
+        }
+    }
+    schedule
+}
+
+/// The store slots of the crossings in `until`, in JSON order, into `out`.
+fn crossing_slots(until: &EndCondition, out: &mut Vec<usize>) {
+    match until {
+        EndCondition::Crossing { slot, .. } => out.push(*slot),
+        EndCondition::Any(m) | EndCondition::All(m) => {
+            for c in m {
+                crossing_slots(c, out);
+            }
+        }
+        EndCondition::Time(_) | EndCondition::After { .. } => {}
     }
 }
 
@@ -731,6 +768,19 @@ fn describe(until: &EndCondition) -> String {
     }
 }
 
+/// The members of `until` that are not `any`/`all`, in JSON order (the order of
+/// [`Ending::leaves`]), into `out`.
+fn leaf_conditions<'a>(until: &'a EndCondition, out: &mut Vec<&'a EndCondition>) {
+    match until {
+        EndCondition::Any(m) | EndCondition::All(m) => {
+            for c in m {
+                leaf_conditions(c, out);
+            }
+        }
+        _ => out.push(until),
+    }
+}
+
 /// One member (a leaf) of a phase's condition during the run.
 #[derive(Debug, Clone, Copy)]
 enum Leaf {
@@ -755,8 +805,6 @@ enum Tree {
 struct Ending {
     tree: Tree,
     leaves: Vec<Leaf>,
-    /// Description of every leaf.
-    text: Vec<String>,
     /// Firing time of every leaf.
     fired: Vec<Option<f64>>,
     /// Leaves in the order they fired.
@@ -770,7 +818,6 @@ impl Ending {
         let mut e = Ending {
             tree: Tree::Leaf(0),
             leaves: Vec::new(),
-            text: Vec::new(),
             fired: Vec::new(),
             order: Vec::new(),
             g_prev: Vec::new(),
@@ -806,7 +853,6 @@ impl Ending {
             }
         };
         self.leaves.push(leaf);
-        self.text.push(describe(c));
         Tree::Leaf(self.leaves.len() - 1)
     }
 
@@ -874,6 +920,8 @@ impl Ending {
 
     /// The event record's text: the condition, and for a combination the members that fired.
     fn condition(&self, until: &EndCondition) -> String {
+        let mut members = Vec::new();
+        leaf_conditions(until, &mut members);
         match until {
             EndCondition::Any(_) | EndCondition::All(_) => format!(
                 "{} (fired: {})",
@@ -882,7 +930,7 @@ impl Ending {
                     .iter()
                     .map(|&i| format!(
                         "{} at {} s",
-                        self.text[i],
+                        describe(members[i]),
                         self.fired[i].unwrap_or(f64::NAN)
                     ))
                     .collect::<Vec<_>>()

@@ -262,6 +262,9 @@ pub struct Body {
     pub separates_from: Option<crate::config::SeparatesFrom>,
     /// What it copies from the other body's store at that event.
     pub inherited: Vec<Copy>,
+    /// The evaluation schedule, built at preparation once the plan is final
+    /// ([`crate::engine::Schedule::of`]); none until then.
+    pub schedule: Option<crate::engine::Schedule>,
 }
 
 /// Store index of `sim.time`.
@@ -606,6 +609,7 @@ pub fn wire(
         default_connections: defaults,
         separates_from: spec.separates_from.clone(),
         inherited: copies,
+        schedule: None,
     })
 }
 
