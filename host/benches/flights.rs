@@ -222,9 +222,13 @@ impl Bench {
             black_box(&dydt);
         }
         let full_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        // Two times a microsecond apart, alternately: the same work, but the store never holds
+        // the point asked for (a held evaluation is reused, not evaluated). (Not a float
+        // apart: from t = 0 that is a subnormal time, and subnormal arithmetic is slow.)
+        let times = [t, t + 1e-6];
         let t0 = Instant::now();
-        for _ in 0..EVALS_PER_SAMPLE {
-            ev.evaluate_derivatives(black_box(t), black_box(&y), &mut dydt)?;
+        for k in 0..EVALS_PER_SAMPLE {
+            ev.evaluate_derivatives(black_box(times[(k % 2) as usize]), black_box(&y), &mut dydt)?;
             black_box(&dydt);
         }
         let derivative_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
@@ -990,9 +994,11 @@ fn plugin_allocations(dir: &Path) -> Result<()> {
         ev.initialise(t, &mut y, &mut dydt)?;
         ev.evaluate(t, &y, &mut dydt)?;
         let before = counts()?;
+        let later = t + 1e-6;
         for _ in 0..1000 {
             ev.evaluate(t, &y, &mut dydt)?;
-            ev.evaluate_derivatives(t, &y, &mut dydt)?;
+            // At another time: the held evaluation at t would be reused.
+            ev.evaluate_derivatives(later, &y, &mut dydt)?;
         }
         let per_eval: Vec<u64> = counts()?.iter().zip(&before).map(|(a, b)| a - b).collect();
         drop(ev);

@@ -115,6 +115,9 @@ struct PhasePasses {
     rest: Vec<Node>,
     checked_all: Vec<usize>,
     checked_derivatives: Vec<usize>,
+    /// The instances with a node in `rest` (the others' values were checked by the
+    /// derivative pass that `rest` completes).
+    checked_rest: Vec<usize>,
     /// The partial evaluations asked for by [`Evaluator::cone`].
     cones: Vec<Cone>,
     /// The calls of the phase's constant models, in call order: time-invariant models
@@ -154,10 +157,21 @@ impl PhasePasses {
                 .collect()
         };
         let enabled = (0..plan.enabled.len()).filter(|&i| plan.enabled[i]);
+        let rest = pick(false);
+        let mut checked_rest: Vec<usize> = rest
+            .iter()
+            .filter_map(|n| match *n {
+                Node::Call(i, _) => Some(i),
+                Node::Sum(_) => None,
+            })
+            .collect();
+        checked_rest.sort_unstable();
+        checked_rest.dedup();
         PhasePasses {
             all: plan.order.clone(),
             derivatives: pick(true),
-            rest: pick(false),
+            rest,
+            checked_rest,
             checked_all: enabled.clone().collect(),
             checked_derivatives: enabled.filter(|&i| plan.derivative_models[i]).collect(),
             cones: Vec::new(),
@@ -181,7 +195,8 @@ impl PhasePasses {
             Pass::Derivatives => &self.checked_derivatives,
             Pass::Cone(k) => &self.cones[k].checked,
             Pass::Constants => &self.checked_constants,
-            Pass::All | Pass::Initialise | Pass::Rest => &self.checked_all,
+            Pass::Rest => &self.checked_rest,
+            Pass::All | Pass::Initialise => &self.checked_all,
         }
     }
 }

@@ -246,6 +246,22 @@ pub fn velocity_rel_ecef(
     c_ei * state.velocity_eci - omega.cross(&(c_ei * state.position_eci))
 }
 
+/// [`dcm_body_from_ecef`], [`position_ecef`] and [`velocity_rel_ecef`] at once, the Earth
+/// rotation's sine and cosine formed once: the same operations, so the same bits.
+pub fn ecef_kinematics(
+    t: f64,
+    omega_earth: f64,
+    theta0: f64,
+    state: &QuaternionState,
+) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
+    let c_ei = dcm_ecef_from_eci(t, omega_earth, theta0);
+    let c_be = state.dcm_body_from_eci() * c_ei.transpose();
+    let r = c_ei * state.position_eci;
+    let omega = Vector3::new(0.0, 0.0, omega_earth);
+    let v_rel = c_ei * state.velocity_eci - omega.cross(&r);
+    (c_be, r, v_rel)
+}
+
 /// Angular velocity of F_B relative to the Earth (F_E), F_B components, rad/s:
 /// `omega - C_BE [0, 0, Omega]` (C_BE of [`dcm_body_from_ecef`] at time `t`, theta0 rad).
 pub fn omega_rel_earth_body(
@@ -309,6 +325,37 @@ pub fn initial_state(ic: &InitialConditions, t: f64) -> QuaternionState {
 
 #[cfg(test)]
 mod tests {
+    /// The three ECEF kinematics functions and their combination agree bit for bit.
+    #[test]
+    fn ecef_kinematics_is_the_three_functions() {
+        let state = QuaternionState {
+            position_eci: Vector3::new(6.1e6, -1.2e6, 2.3e6),
+            velocity_eci: Vector3::new(120.0, 7400.0, -35.0),
+            quaternion: Vector4::new(0.8, 0.1, -0.3, 0.5).normalize(),
+            omega_body: Vector3::new(0.1, -0.02, 0.3),
+        };
+        for (t, omega, theta0) in [
+            (0.0, 0.0, 0.0),
+            (37.5, 7.292115e-5, 1.234),
+            (1e4, 7.292115e-5, -2.0),
+        ] {
+            let (c_be, r, v_rel) = ecef_kinematics(t, omega, theta0, &state);
+            let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(c_be.as_slice()),
+                bits(dcm_body_from_ecef(t, omega, theta0, &state).as_slice())
+            );
+            assert_eq!(
+                bits(r.as_slice()),
+                bits(position_ecef(t, omega, theta0, &state).as_slice())
+            );
+            assert_eq!(
+                bits(v_rel.as_slice()),
+                bits(velocity_rel_ecef(t, omega, theta0, &state).as_slice())
+            );
+        }
+    }
+
     use super::*;
     use crate::attitude::{euler321_from_dcm, r1, r2, r3, rotation_angle_between, skew};
     use crate::euler231_eom::{InitialBodyRates, VariableMassMoments};

@@ -57,6 +57,8 @@
 //! [`ATOL_REFERENCE_RADIUS`], never a generic angle), rates [`ATOL_RATE`], Euler angles
 //! [`ATOL_EULER`].
 
+use std::cell::Cell;
+
 use nalgebra::Vector3;
 use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::{
@@ -65,7 +67,7 @@ use rts_plugin_api::{
 
 use crate::attitude::euler231_from_dcm;
 use crate::common::{two_stages, EarthInputs};
-use crate::euler231_eom::{self, dcm_ecef_from_eci, Euler231State, VariableMassMoments};
+use crate::euler231_eom::{self, dcm_ecef_from_eci, Euler231State, StateTrig, VariableMassMoments};
 use crate::initial_conditions::{self, HandedOver, Initial, InitialInputs, Params, Poles, Start};
 use crate::six_dof_ports::{
     declare_rate_inertial_body, declare_rate_rel_earth_body, EcefOutputs, FlightInputs,
@@ -115,6 +117,11 @@ pub struct SixDofEuler231 {
     rate_rel_earth_body: Output,
     // stage-1 inputs
     inputs: FlightInputs,
+    /// The sines and cosines of the last angles seen (the bits of theta, psi, phi, longitude
+    /// and latitude, and their `sin_cos`): stage 1 of an evaluation reads the states stage 0
+    /// read, so it reuses stage 0's trigonometry (a pure memo: the same bits give the same
+    /// values).
+    trig_memo: Cell<Option<([u64; 5], StateTrig)>>,
 }
 
 impl SixDofEuler231 {
@@ -215,7 +222,22 @@ impl SixDofEuler231 {
             velocity_eci,
             rate_rel_earth_body,
             inputs,
+            trig_memo: Cell::new(None),
         }))
+    }
+
+    /// [`Euler231State::trig`] of `s`, from the memo when its angles are those of the last
+    /// call.
+    fn trig_of(&self, s: &Euler231State) -> StateTrig {
+        let key = [s.theta, s.psi, s.phi, s.longitude, s.latitude].map(f64::to_bits);
+        match self.trig_memo.get() {
+            Some((k, trig)) if k == key => trig,
+            _ => {
+                let trig = s.trig();
+                self.trig_memo.set(Some((key, trig)));
+                trig
+            }
+        }
     }
 
     fn state_of(&self, io: &Io<'_>) -> Euler231State {
@@ -240,7 +262,7 @@ impl SixDofEuler231 {
         let t = io.scalar(self.earth.time);
         let omega_earth = io.scalar(self.earth.rotation_rate);
         let theta0 = io.scalar(self.earth.rotation_angle);
-        let trig = s.trig();
+        let trig = self.trig_of(&s);
         let c_be = trig.dcm_body_from_ecef();
         let r = trig.position_ecef(s.radius);
         let v_rel = c_be.transpose() * s.v_rel_body;
@@ -258,7 +280,7 @@ impl SixDofEuler231 {
     /// Stage 1: the 12 state derivatives.
     fn state_derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let s = self.state_of(io);
-        let trig = s.trig();
+        let trig = self.trig_of(&s);
         if trig.psi.1.abs() < SINGULAR_COS_PSI {
             return Err(ModelError::domain(
                 "six_dof_euler231: 2-3-1 Euler angle psi reached +-90 deg (body x axis \

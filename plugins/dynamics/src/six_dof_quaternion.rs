@@ -207,9 +207,7 @@ impl SixDofQuaternion {
         let t = io.scalar(self.earth.time);
         let omega_earth = io.scalar(self.earth.rotation_rate);
         let theta0 = io.scalar(self.earth.rotation_angle);
-        let c_be = quaternion_eom::dcm_body_from_ecef(t, omega_earth, theta0, &s);
-        let r = quaternion_eom::position_ecef(t, omega_earth, theta0, &s);
-        let v_rel = quaternion_eom::velocity_rel_ecef(t, omega_earth, theta0, &s);
+        let (c_be, r, v_rel) = quaternion_eom::ecef_kinematics(t, omega_earth, theta0, &s);
         let v_rel_body = c_be * v_rel;
         let w_rel = s.omega_body - c_be * Vector3::new(0.0, 0.0, omega_earth);
         self.ecef.write(io, &r, &v_rel, &c_be);
