@@ -2,6 +2,8 @@
 //! accumulators, check every value for finiteness. This is the inner loop of the simulation:
 //! it does not allocate.
 
+use std::ops::Range;
+
 use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted};
 
 use crate::error::RunError;
@@ -97,7 +99,7 @@ impl Schedule {
         passes.cones.push(Cone {
             slots: slots.to_vec(),
             nodes,
-            checked,
+            checked: Checked::of(body, checked),
         });
         ConeId {
             phase,
@@ -113,11 +115,11 @@ struct PhasePasses {
     all: Vec<Node>,
     derivatives: Vec<Node>,
     rest: Vec<Node>,
-    checked_all: Vec<usize>,
-    checked_derivatives: Vec<usize>,
+    checked_all: Checked,
+    checked_derivatives: Checked,
     /// The instances with a node in `rest` (the others' values were checked by the
     /// derivative pass that `rest` completes).
-    checked_rest: Vec<usize>,
+    checked_rest: Checked,
     /// The partial evaluations asked for by [`Evaluator::cone`].
     cones: Vec<Cone>,
     /// The calls of the phase's constant models, in call order: time-invariant models
@@ -125,7 +127,7 @@ struct PhasePasses {
     /// models' outputs. Only [`Pass::Initialise`], [`Pass::All`] and [`Pass::Constants`] run
     /// them; the other passes read their outputs from the store.
     constants: Vec<Node>,
-    checked_constants: Vec<usize>,
+    checked_constants: Checked,
 }
 
 /// The nodes that compute a set of store values (what they read, directly or not), in call
@@ -133,7 +135,56 @@ struct PhasePasses {
 struct Cone {
     slots: Vec<usize>,
     nodes: Vec<Node>,
-    checked: Vec<usize>,
+    checked: Checked,
+}
+
+/// The instances a pass checks for finiteness, and the store and derivative ranges of their
+/// values, merged where adjacent: one scan per range, the instances scanned one by one only
+/// to name the first non-finite value.
+struct Checked {
+    instances: Vec<usize>,
+    store: Vec<Range<usize>>,
+    derivatives: Vec<Range<usize>>,
+}
+
+impl Checked {
+    fn of(body: &Body, instances: Vec<usize>) -> Self {
+        let mut store = Vec::new();
+        let mut derivatives = Vec::new();
+        for &i in &instances {
+            let l = &body.layouts[i];
+            for r in &l.finite_outputs {
+                push_merged(&mut store, r.clone());
+            }
+            push_merged(&mut derivatives, l.y_offset..l.y_offset + l.n_states);
+        }
+        Checked {
+            instances,
+            store,
+            derivatives,
+        }
+    }
+
+    /// Whether every checked value of `store` and `dydt` is finite.
+    fn all_finite(&self, store: &[f64], dydt: &[f64]) -> bool {
+        self.store.iter().all(|r| all_finite(&store[r.clone()]))
+            && self
+                .derivatives
+                .iter()
+                .all(|r| all_finite(&dydt[r.clone()]))
+    }
+}
+
+/// Append `r` to `ranges`, extending the last one if `r` starts where it ends; empty ranges
+/// are dropped.
+fn push_merged(ranges: &mut Vec<Range<usize>>, r: Range<usize>) {
+    if r.is_empty() {
+        return;
+    }
+    match ranges.last_mut() {
+        Some(last) if last.end == r.start => last.end = r.end,
+        _ => ranges.push(r),
+    }
 }
 
 /// A partial evaluation of one phase: the models that compute some store values
@@ -171,12 +222,18 @@ impl PhasePasses {
             all: plan.order.clone(),
             derivatives: pick(true),
             rest,
-            checked_rest,
-            checked_all: enabled.clone().collect(),
-            checked_derivatives: enabled.filter(|&i| plan.derivative_models[i]).collect(),
+            checked_rest: Checked::of(body, checked_rest),
+            checked_all: Checked::of(body, enabled.clone().collect()),
+            checked_derivatives: Checked::of(
+                body,
+                enabled.filter(|&i| plan.derivative_models[i]).collect(),
+            ),
             cones: Vec::new(),
             constants: plan.order.iter().copied().filter(is_constant).collect(),
-            checked_constants: (0..constant.len()).filter(|&i| constant[i]).collect(),
+            checked_constants: Checked::of(
+                body,
+                (0..constant.len()).filter(|&i| constant[i]).collect(),
+            ),
         }
     }
 
@@ -190,7 +247,7 @@ impl PhasePasses {
         }
     }
 
-    fn checked(&self, pass: Pass) -> &[usize] {
+    fn checked(&self, pass: Pass) -> &Checked {
         match pass {
             Pass::Derivatives => &self.checked_derivatives,
             Pass::Cone(k) => &self.cones[k].checked,
@@ -504,7 +561,11 @@ impl Evaluator {
     }
 
     fn check_finite(&self, t: f64, dydt: &[f64], pass: Pass) -> Result<(), RunError> {
-        for &i in self.schedule.passes[self.phase].checked(pass) {
+        let checked = self.schedule.passes[self.phase].checked(pass);
+        if checked.all_finite(&self.store, dydt) {
+            return Ok(());
+        }
+        for &i in &checked.instances {
             let l = &self.body.layouts[i];
             let derivatives = l.y_offset..l.y_offset + l.n_states;
             if l.finite_outputs

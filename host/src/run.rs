@@ -577,10 +577,13 @@ impl AnyStepper {
     }
 }
 
+/// The stepper of a phase whose own `h_max` is `h_max_phase` (s): `spare`, the previous
+/// phase's DOPRI5 stepper, reset to this phase's limits (its buffers kept), or a new one.
 fn make_stepper(
     flight: &LoadedFlightModel,
     atol: &[f64],
     h_max_phase: Option<f64>,
+    spare: Option<AnyStepper>,
 ) -> Result<AnyStepper, String> {
     let i = &flight.model.integrator;
     let n = atol.len();
@@ -588,18 +591,23 @@ fn make_stepper(
         Method::Dopri5 => {
             let h_min = i.h_min.unwrap_or(1e-12);
             let h_max = h_max_phase.or(i.h_max).unwrap_or(f64::INFINITY);
+            let limits = StepLimits {
+                h_init: i.h_init.map(|h| h.min(h_max)),
+                h_min,
+                h_max,
+                max_steps: i.max_steps.unwrap_or(10_000_000),
+            };
+            if let Some(AnyStepper::Dopri5(mut stepper)) = spare {
+                stepper.reset(limits)?;
+                return Ok(AnyStepper::Dopri5(stepper));
+            }
             Dopri5::new(
                 n,
                 Tolerances {
                     rtol: i.rtol.unwrap_or(1e-6),
                     atol: atol.to_vec(),
                 },
-                StepLimits {
-                    h_init: i.h_init.map(|h| h.min(h_max)),
-                    h_min,
-                    h_max,
-                    max_steps: i.max_steps.unwrap_or(10_000_000),
-                },
+                limits,
             )
             .map(AnyStepper::Dopri5)
         }
@@ -1039,6 +1047,7 @@ fn fly(
     let mut fires: Vec<(f64, usize, bool)> = Vec::new();
     let t_start = *t;
     let mut clock = DiscreteClock::new(ev, t_start);
+    let mut spare_stepper = None;
     ev.states_from_store(y);
     for k in 0..ev.body.phases.len() {
         ev.phase = k;
@@ -1051,14 +1060,16 @@ fn fly(
         } else {
             progress.row_always(&ev.store)?;
         }
-        let mut stepper = make_stepper(flight, &atol, ev.body.phases[k].h_max).map_err(|m| {
-            RunError::Integrator {
-                body: body_name.clone(),
-                phase: phase_name.clone(),
-                time: *t,
-                message: format!("invalid integrator settings: {m}"),
-            }
-        })?;
+        let spare = spare_stepper.take();
+        let mut stepper =
+            make_stepper(flight, &atol, ev.body.phases[k].h_max, spare).map_err(|m| {
+                RunError::Integrator {
+                    body: body_name.clone(),
+                    phase: phase_name.clone(),
+                    time: *t,
+                    message: format!("invalid integrator settings: {m}"),
+                }
+            })?;
         let mut ending = Ending::new(&until, events, t_start);
         let ended_at_entry = ending.fire_at_entry(ev, *t);
         // Rows and the location of a crossing evaluate only the models their values need
@@ -1274,6 +1285,7 @@ fn fly(
             ev.evaluate(*t, y, dydt)?;
         }
         add_stats(stats, stepper.stats());
+        spare_stepper = Some(stepper);
         clock.run_due(ev, *t, y, dydt)?;
         progress.row(&ev.store)?;
         let event_name = format!("phase:{phase_name}");

@@ -167,6 +167,22 @@ impl Dopri5 {
         })
     }
 
+    /// As a new stepper for the same states and tolerances with step limits `limits`, keeping
+    /// the buffers: statistics zeroed, not started. Fails as [`Dopri5::new`] on invalid limits
+    /// (the stepper is then unchanged).
+    pub fn reset(&mut self, limits: StepLimits) -> Result<(), String> {
+        validate(self.n, &self.tol, &limits)?;
+        self.limits = limits;
+        self.started = false;
+        self.h = 0.0;
+        self.h_dense = 0.0;
+        self.h_last = 0.0;
+        self.facold = FACOLD_MIN;
+        self.after_reject = false;
+        self.stats = Stats::default();
+        Ok(())
+    }
+
     /// Sets the first step size (s) used by later calls to [`Stepper::start`]
     /// (`None`: estimate it). Fails unless finite in `[h_min, h_max]`.
     pub fn set_h_init(&mut self, h_init: Option<f64>) -> Result<(), String> {
@@ -674,6 +690,35 @@ mod tests {
         .unwrap();
         assert_eq!(d.t(), t_end);
         worst
+    }
+
+    /// A stepper reset after a run (with rejected steps, a grown step size and statistics)
+    /// flies the next run bit for bit as a new one, under the new limits.
+    #[test]
+    fn a_reset_stepper_runs_as_a_new_one() {
+        let flown = |d: &mut Dopri5| {
+            let mut sys = van_der_pol();
+            d.start(&mut sys, 1.0, &[2.0, 0.0]).unwrap();
+            let mut points = Vec::new();
+            run(d, &mut sys, 9.0, |d| {
+                points.push((d.t().to_bits(), d.y()[0].to_bits(), d.y()[1].to_bits()));
+            })
+            .unwrap();
+            (points, d.stats())
+        };
+        let mut used = dopri(2, 1e-6, 1e-9);
+        let (_, first) = flown(&mut used);
+        assert!(first.rejected > 0, "the first run should reject steps");
+        used.reset(limits(1e-12, 0.2)).unwrap();
+        let mut fresh = Dopri5::new(2, tolerances(2, 1e-6, 1e-9), limits(1e-12, 0.2)).unwrap();
+        let (again, stats) = flown(&mut used);
+        let (want, want_stats) = flown(&mut fresh);
+        assert_eq!(again, want);
+        assert_eq!(stats, want_stats);
+        assert!(
+            used.reset(limits(1.0, 0.5)).is_err(),
+            "h_max < h_min accepted"
+        );
     }
 
     #[test]
