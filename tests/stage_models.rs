@@ -33,7 +33,13 @@ fn fly(model: &Value, dir: &Path) -> Value {
 
 fn same_flight(relative: &str) {
     let file = workspace_root().join(relative);
-    let mut model: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let model: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    same_flight_of(relative, model);
+}
+
+/// [`same_flight`] of `model`, a flight model read from `relative` (and perhaps changed).
+fn same_flight_of(relative: &str, mut model: Value) {
+    let file = workspace_root().join(relative);
     // Data files beside the flight model (thrust curves) resolve against its folder.
     let base = file.parent().unwrap().to_path_buf();
     let dir_fast = TempDir::new("stages-derivatives");
@@ -190,26 +196,8 @@ fn accepted_steps_cost_no_extra_evaluation() {
 /// evaluates, and evaluating at the first point again gives bitwise the reused derivatives.
 #[test]
 fn the_first_stage_reuses_the_held_evaluation() {
-    use rts_host::engine::Evaluator;
-    use rts_host::loader::{LoadedLibrary, Registry};
-    use rts_host::run::{prepare, Prepared};
-
-    let mut registry = Registry::new();
-    for lib in [
-        &rts_environment::LIBRARY,
-        &rts_mass::LIBRARY,
-        &rts_aerodynamics::LIBRARY,
-        &rts_dynamics::LIBRARY,
-        &rts_auxiliary::LIBRARY,
-    ] {
-        registry.push(LoadedLibrary::linked(lib));
-    }
     let case = "flight-models/nesc/case06_sphere_ellipsoidal.json";
-    let flight = rts_host::config::load(&workspace_root().join(case)).unwrap();
-    let t0 = flight.model.start_time;
-    let Prepared { bodies, .. } = prepare(flight, registry).unwrap();
-    let (body, _) = bodies.into_iter().next().unwrap();
-    let mut ev = Evaluator::new(body);
+    let (mut ev, t0) = static_evaluator(&workspace_root().join(case));
     let n = ev.body.n_states;
     let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
     ev.states_from_store(&mut y);
@@ -224,4 +212,70 @@ fn the_first_stage_reuses_the_held_evaluation() {
     assert_eq!(ev.evaluations, held + 2);
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&reused), bits(&again));
+}
+
+/// The evaluator of the first body of the flight model `path`, its libraries linked
+/// statically, and the start time.
+fn static_evaluator(path: &Path) -> (rts_host::engine::Evaluator, f64) {
+    use rts_host::loader::{LoadedLibrary, Registry};
+    use rts_host::run::{prepare, Prepared};
+
+    let mut registry = Registry::new();
+    for lib in [
+        &rts_environment::LIBRARY,
+        &rts_mass::LIBRARY,
+        &rts_aerodynamics::LIBRARY,
+        &rts_dynamics::LIBRARY,
+        &rts_auxiliary::LIBRARY,
+        &rts_testkit::LIBRARY,
+    ] {
+        registry.push(LoadedLibrary::linked(lib));
+    }
+    let flight = rts_host::config::load(path).unwrap();
+    let t0 = flight.model.start_time;
+    let Prepared { bodies, .. } = prepare(flight, registry).unwrap();
+    let (body, _) = bodies.into_iter().next().unwrap();
+    (rts_host::engine::Evaluator::new(body), t0)
+}
+
+/// NESC case 6 flying north from 30 deg latitude, with `lat_integral` (testkit `integral`,
+/// a state whose derivative is the Earth model's geodetic latitude) if `read_latitude`.
+fn case6_flying_north(read_latitude: bool) -> Value {
+    let file = workspace_root().join("flight-models/nesc/case06_sphere_ellipsoidal.json");
+    let mut model: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    let motion = &mut model["models"]["motion"]["params"];
+    motion["geodetic_latitude_deg"] = 30.0.into();
+    motion["velocity_rel_ned"] = serde_json::json!([600.0, 0.0, 0.0]);
+    if read_latitude {
+        model["plugins"]
+            .as_array_mut()
+            .unwrap()
+            .push("testkit".into());
+        model["models"]["lat_integral"] =
+            serde_json::json!({"kind": "integral", "params": {"unit": "rad"}});
+        model["connect"]["lat_integral.rate"] = "earth.geodetic_latitude".into();
+        model["integrator"]["atol"]["lat_integral.x"] = 1e-12.into();
+    }
+    model
+}
+
+/// The Earth model's latitude and longitude and air_data's angles are diagnostic outputs:
+/// where only the rows read them (NESC case 6), the trial stages tell those models so, and
+/// they skip them; the flight is still bitwise that of every model complete at every
+/// evaluation. Where a model the derivatives need reads the latitude (an integral of it),
+/// the Earth model's calls stay complete at every stage (with a stale latitude at the trial
+/// stages the integral, and so the flight, would differ from `stage_models` = `all`).
+#[test]
+fn diagnostic_outputs_are_skipped_only_where_no_derivative_reads_them() {
+    let dir = TempDir::new("diagnostic-outputs");
+    for read_latitude in [false, true] {
+        let model = case6_flying_north(read_latitude);
+        let path = dir.path().join(format!("case6_north_{read_latitude}.json"));
+        std::fs::write(&path, serde_json::to_string_pretty(&model).unwrap()).unwrap();
+        let (ev, _) = static_evaluator(&path);
+        let told = ev.trial_calls();
+        assert_eq!(told.contains(&"earth"), !read_latitude, "{told:?}");
+        assert!(told.contains(&"air"), "{told:?}");
+        same_flight_of("flight-models/nesc/case06_sphere_ellipsoidal.json", model);
+    }
 }

@@ -4,7 +4,7 @@
 
 use std::ops::Range;
 
-use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted};
+use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
@@ -114,6 +114,10 @@ impl Schedule {
 struct PhasePasses {
     all: Vec<Node>,
     derivatives: Vec<Node>,
+    /// The stage value each node of `derivatives` gets at a trial stage: with
+    /// [`TRIAL_CALL`] for a model with diagnostic outputs in that stage that no node of the
+    /// pass reads.
+    trial_stages: Vec<u32>,
     rest: Vec<Node>,
     checked_all: Checked,
     checked_derivatives: Checked,
@@ -175,6 +179,53 @@ impl Checked {
     }
 }
 
+/// [`PhasePasses::trial_stages`] of the derivative pass `nodes` of `plan`. A diagnostic
+/// output read by any instance the state derivatives need keeps its model's calls complete;
+/// without [`PhasePlan::trial_calls`] every call is.
+fn trial_stages(body: &Body, plan: &PhasePlan, nodes: &[Node]) -> Vec<u32> {
+    let plain = |node: &Node| match *node {
+        Node::Call(_, stage) => stage,
+        Node::Sum(_) => 0,
+    };
+    if !plan.trial_calls {
+        return nodes.iter().map(plain).collect();
+    }
+    let mut read = vec![false; body.store_len];
+    for (gather, _) in plan
+        .gather
+        .iter()
+        .zip(&plan.derivative_models)
+        .filter(|(_, &needed)| needed)
+    {
+        for &slot in gather {
+            read[slot as usize] = true;
+        }
+    }
+    nodes
+        .iter()
+        .map(|node| match *node {
+            Node::Call(i, stage) => {
+                let ports = &body.layouts[i].decl.ports;
+                let mut diagnostic = body
+                    .variables
+                    .iter()
+                    .filter(|v| matches!(v.producer, Producer::Output(k) if k == i))
+                    .filter(|v| v.stage == stage)
+                    .filter(|v| ports.iter().any(|p| p.name == v.port && p.diagnostic))
+                    .peekable();
+                let any = diagnostic.peek().is_some();
+                let unread = diagnostic.all(|v| !read[v.slot..v.slot + v.size].contains(&true));
+                if any && unread {
+                    stage | TRIAL_CALL
+                } else {
+                    stage
+                }
+            }
+            Node::Sum(_) => 0,
+        })
+        .collect()
+}
+
 /// Append `r` to `ranges`, extending the last one if `r` starts where it ends; empty ranges
 /// are dropped.
 fn push_merged(ranges: &mut Vec<Range<usize>>, r: Range<usize>) {
@@ -218,9 +269,11 @@ impl PhasePasses {
             .collect();
         checked_rest.sort_unstable();
         checked_rest.dedup();
+        let derivatives = pick(true);
         PhasePasses {
             all: plan.order.clone(),
-            derivatives: pick(true),
+            trial_stages: trial_stages(body, plan, &derivatives),
+            derivatives,
             rest,
             checked_rest: Checked::of(body, checked_rest),
             checked_all: Checked::of(body, enabled.clone().collect()),
@@ -240,7 +293,7 @@ impl PhasePasses {
     fn nodes(&self, pass: Pass) -> &[Node] {
         match pass {
             Pass::All | Pass::Initialise => &self.all,
-            Pass::Derivatives => &self.derivatives,
+            Pass::Derivatives | Pass::Trial => &self.derivatives,
             Pass::Rest => &self.rest,
             Pass::Cone(k) => &self.cones[k].nodes,
             Pass::Constants => &self.constants,
@@ -249,7 +302,7 @@ impl PhasePasses {
 
     fn checked(&self, pass: Pass) -> &Checked {
         match pass {
-            Pass::Derivatives => &self.checked_derivatives,
+            Pass::Derivatives | Pass::Trial => &self.checked_derivatives,
             Pass::Cone(k) => &self.cones[k].checked,
             Pass::Constants => &self.checked_constants,
             Pass::Rest => &self.checked_rest,
@@ -371,6 +424,20 @@ impl Evaluator {
         Ok(())
     }
 
+    /// [`Evaluator::evaluate_derivatives`] at an integrator's trial stage (a point it will not
+    /// keep as a step's end): models with diagnostic outputs that no model the derivatives
+    /// need reads are told so and may skip them, so the store does not hold a finished
+    /// evaluation afterwards (nothing reuses it).
+    pub fn evaluate_trial(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RunError> {
+        if self.holds(t, y) {
+            dydt.copy_from_slice(&self.last_dydt);
+            return Ok(());
+        }
+        self.states_to_store(y);
+        self.begin_evaluation(t, dydt);
+        self.run_nodes(t, dydt, Pass::Trial)
+    }
+
     /// The integrator state vector as currently held in the store.
     pub fn states_from_store(&self, y: &mut [f64]) {
         for l in &self.body.layouts {
@@ -401,6 +468,25 @@ impl Evaluator {
     pub fn evaluate(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RunError> {
         self.states_to_store(y);
         self.run_order(t, dydt, false)
+    }
+
+    /// The instances the current phase's trial stages tell so ([`rts_plugin_api::Io::trial`]):
+    /// those with diagnostic outputs that no model the derivatives need reads.
+    pub fn trial_calls(&self) -> Vec<&str> {
+        let passes = &self.schedule.passes[self.phase];
+        let mut names: Vec<&str> = passes
+            .derivatives
+            .iter()
+            .zip(&passes.trial_stages)
+            .filter_map(|(n, &stage)| match *n {
+                Node::Call(i, _) if stage & TRIAL_CALL != 0 => {
+                    Some(self.body.layouts[i].name.as_str())
+                }
+                _ => None,
+            })
+            .collect();
+        names.dedup();
+        names
     }
 
     /// The nodes an integrator stage runs in the current phase ([`Evaluator::evaluate_derivatives`]):
@@ -490,7 +576,7 @@ impl Evaluator {
     fn run_nodes(&mut self, t: f64, dydt: &mut [f64], pass: Pass) -> Result<(), RunError> {
         match pass {
             Pass::Initialise | Pass::All => self.constants_of = Some(self.phase),
-            Pass::Derivatives | Pass::Rest | Pass::Cone(_) => {
+            Pass::Derivatives | Pass::Trial | Pass::Rest | Pass::Cone(_) => {
                 if self.constants_of != Some(self.phase) {
                     self.constants_of = Some(self.phase);
                     self.run_nodes(t, dydt, Pass::Constants)?;
@@ -500,7 +586,8 @@ impl Evaluator {
         }
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
-        for &node in self.schedule.passes[self.phase].nodes(pass) {
+        let passes = &self.schedule.passes[self.phase];
+        for (k, &node) in passes.nodes(pass).iter().enumerate() {
             match node {
                 Node::Sum(a) => {
                     let acc = &self.body.accumulators[a];
@@ -540,6 +627,11 @@ impl Evaluator {
                             .map_err(|e| model_error("initialise", e))?;
                     }
                     let (states, outputs) = self.store[block].split_at_mut(l.n_states);
+                    let stage = if pass == Pass::Trial {
+                        passes.trial_stages[k]
+                    } else {
+                        stage
+                    };
                     self.body.instances[i]
                         .derivatives(Buffers {
                             time: t,
@@ -791,6 +883,9 @@ enum Pass {
     All,
     /// The nodes the state derivatives need.
     Derivatives,
+    /// Those nodes at a trial stage: a model with diagnostic outputs no node of the pass reads
+    /// is told so ([`PhasePasses::trial_stages`]).
+    Trial,
     /// The others, after a [`Pass::Derivatives`] at the same point.
     Rest,
     /// The nodes of a cone of the phase, by index.
@@ -907,23 +1002,40 @@ pub fn just_before(t: f64) -> f64 {
     }
 }
 
+impl System<'_> {
+    /// The evaluation time: just before the breakpoint from it on (the right-hand side of the
+    /// step that ends there).
+    fn time(&self, t: f64) -> f64 {
+        if t >= self.breakpoint {
+            just_before(self.breakpoint)
+        } else {
+            t
+        }
+    }
+}
+
+/// How an evaluation's error reaches the integrator: non-finite values and domain errors
+/// reject the step, everything else stops the run.
+fn rhs_error(e: RunError) -> RhsError<RunError> {
+    match &e {
+        RunError::NonFinite { .. } => RhsError::NonFinite(e),
+        RunError::Model { error, .. } if error.kind == ErrorKind::Domain => RhsError::NonFinite(e),
+        _ => RhsError::Fatal(e),
+    }
+}
+
 impl OdeSystem for System<'_> {
     type Error = RunError;
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError<RunError>> {
-        let t = if t >= self.breakpoint {
-            just_before(self.breakpoint)
-        } else {
-            t
-        };
+        let t = self.time(t);
         self.evaluator
             .evaluate_derivatives(t, y, dydt)
-            .map_err(|e| match &e {
-                RunError::NonFinite { .. } => RhsError::NonFinite(e),
-                RunError::Model { error, .. } if error.kind == ErrorKind::Domain => {
-                    RhsError::NonFinite(e)
-                }
-                _ => RhsError::Fatal(e),
-            })
+            .map_err(rhs_error)
+    }
+
+    fn rhs_trial(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError<RunError>> {
+        let t = self.time(t);
+        self.evaluator.evaluate_trial(t, y, dydt).map_err(rhs_error)
     }
 }

@@ -103,6 +103,7 @@ pub fn prepare_logging(
                         plan.for_derivatives.fill(true);
                         plan.derivative_models.fill(true);
                         plan.fold_constants = false;
+                        plan.trial_calls = false;
                     }
                 }
                 let out = &flight.model.output;

@@ -224,6 +224,9 @@ pub struct PhasePlan {
     /// Whether the models whose outputs cannot change within the phase (time-invariant,
     /// without states, reading only constants) run only at its start and after events.
     pub fold_constants: bool,
+    /// Whether the integrator's trial stages tell models with unread diagnostic outputs so
+    /// (false with `stage_models` = `all`: every call complete).
+    pub trial_calls: bool,
     /// Per accumulator: the store indices of its enabled contributions.
     pub sums: Vec<Vec<usize>>,
     /// What ends it.
@@ -860,6 +863,7 @@ impl Ctx<'_> {
             derivative_models,
             sources,
             fold_constants: true,
+            trial_calls: true,
             sums,
             until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
             h_max: phase.h_max,

@@ -97,6 +97,14 @@ pub struct PortDecl {
     /// Crossing direction of an event indicator.
     #[serde(default)]
     pub direction: Option<Direction>,
+    /// A diagnostic output ([`PortSpec::diagnostic_output`]): the model may leave it unwritten
+    /// at a trial call ([`crate::Io::trial`]).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub diagnostic: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Everything a model instance declared.
@@ -226,6 +234,7 @@ impl Declarer {
                 initial: Vec::new(),
                 atol: 0.0,
                 direction: None,
+                diagnostic: false,
             },
         }
     }
@@ -337,6 +346,19 @@ impl PortSpec<'_> {
     /// Finish as an output.
     pub fn output(mut self) -> Output {
         self.port.role = PortRole::Output;
+        self.finish_output()
+    }
+
+    /// Finish as a diagnostic output: a value the model computes for rows and other readers
+    /// but its state derivatives do not need (a latitude beside the gravity, an angle of
+    /// attack beside the air-relative velocity). At the integrator's trial stages the host
+    /// may say so ([`crate::Io::trial`]), and then only when no model the state derivatives
+    /// need reads the output in that phase; the model may then skip writing it, the output
+    /// keeping its last value. The host never shows such a value: rows, events and every
+    /// other pass see complete evaluations.
+    pub fn diagnostic_output(mut self) -> Output {
+        self.port.role = PortRole::Output;
+        self.port.diagnostic = true;
         self.finish_output()
     }
 
@@ -473,5 +495,31 @@ mod tests {
         // A library built before the flag existed declares time-dependent models.
         let older: Declaration = serde_json::from_str(r#"{"ports": []}"#).unwrap();
         assert!(!older.time_invariant);
+    }
+
+    /// A diagnostic output is marked in the declaration (and only it, so that a host before
+    /// the flag reads the others' JSON unchanged); a trial call's stage reaches the model
+    /// without its bit.
+    #[test]
+    fn diagnostic_outputs_and_trial_calls() {
+        let mut d = Declarer::new();
+        d.port("kept", 1, "m", "none", "a value the derivatives need")
+            .output();
+        d.port("angle", 1, "rad", "none", "a value for the rows")
+            .stage(1)
+            .diagnostic_output();
+        let decl = d.finish().unwrap();
+        let json = serde_json::to_value(&decl).unwrap();
+        assert_eq!(json["ports"][0].get("diagnostic"), None);
+        assert_eq!(json["ports"][1]["diagnostic"], true);
+        let back: Declaration = serde_json::from_value(json).unwrap();
+        assert_eq!(back, decl);
+        assert_eq!(back.ports[1].role, PortRole::Output);
+
+        let (mut outputs, mut derivatives) = ([0.0; 2], [0.0; 0]);
+        for (stage, want_stage, want_trial) in [(1, 1, false), (1 | crate::TRIAL_CALL, 1, true)] {
+            let io = crate::Io::from_parts(0.0, stage, &[], &[], &mut outputs, &mut derivatives);
+            assert_eq!((io.stage(), io.trial()), (want_stage, want_trial));
+        }
     }
 }

@@ -5,11 +5,17 @@
 
 use crate::decl::{Input, Output, State};
 
+/// The bit of a `derivatives` call's stage value that marks a trial call ([`Io::trial`]);
+/// the stage is the value without it. Only the host sets it, and only for a model that
+/// declared diagnostic outputs.
+pub const TRIAL_CALL: u32 = 1 << 31;
+
 /// The slices of one call, shared by every view.
 pub struct Buffers<'a> {
     /// Simulation time, s.
     pub time: f64,
-    /// The call stage being evaluated (0 for single-stage models).
+    /// The call stage being evaluated (0 for single-stage models), with [`TRIAL_CALL`] set
+    /// on a trial `derivatives` call.
     pub stage: u32,
     /// Gathered input values.
     pub inputs: &'a [f64],
@@ -26,6 +32,7 @@ pub struct Buffers<'a> {
 pub struct Io<'a> {
     time: f64,
     stage: u32,
+    trial: bool,
     inputs: &'a [f64],
     states: &'a [f64],
     outputs: &'a mut [f64],
@@ -152,7 +159,8 @@ impl<'a> Io<'a> {
     ) -> Self {
         Io {
             time,
-            stage,
+            stage: stage & !TRIAL_CALL,
+            trial: stage & TRIAL_CALL != 0,
             inputs,
             states,
             outputs,
@@ -163,17 +171,26 @@ impl<'a> Io<'a> {
     /// The view of a `derivatives` call.
     #[inline]
     pub fn new(b: Buffers<'a>) -> Self {
-        Io {
-            time: b.time,
-            stage: b.stage,
-            inputs: b.inputs,
-            states: b.states,
-            outputs: b.outputs,
-            derivatives: b.derivatives,
-        }
+        Io::from_parts(
+            b.time,
+            b.stage,
+            b.inputs,
+            b.states,
+            b.outputs,
+            b.derivatives,
+        )
     }
 
     reading_methods!();
+
+    /// A trial call: an integrator stage whose point the host will not keep, where no model
+    /// the state derivatives need reads this model's diagnostic outputs
+    /// ([`crate::decl::PortSpec::diagnostic_output`]). The model may leave those unwritten (they
+    /// keep their last values); everything else it writes as always.
+    #[inline]
+    pub fn trial(&self) -> bool {
+        self.trial
+    }
 
     /// Write the time derivative of a state.
     #[inline]

@@ -21,7 +21,7 @@ pub use decl::{
     Declaration, Declarer, Direction, Input, Output, PortDecl, PortRole, State, StepAccepted,
 };
 pub use error::{ErrorKind, ModelError};
-pub use io::{Buffers, Io, IoMut};
+pub use io::{Buffers, Io, IoMut, TRIAL_CALL};
 pub use model::{CreateContext, KindInfo, Library, LogLevel, LogSink, Logger, Model, ParamDoc};
 
 /// The version of this crate, which plugins and host compare at load time.

@@ -13,7 +13,9 @@ Equal accuracy: each tool flies at the loosest tolerance at which its apogee is 
 of its own converged solution.
 - rts: matched.json without its h_max (RocketPy's step is unbounded too); the converged
   solution is the flight at relative tolerance 1e-12 (every absolute
-  tolerance of matched.json scaled by the same factor); rtol 1e-4 .. 1e-11 are tried.
+  tolerance of matched.json scaled by the same factor); rtol 1e-3 .. 1e-11 are tried (the
+  ladder starts where RocketPy's does), and the loosest whose apogee and every tighter one's
+  are within 0.1 m is taken.
 - RocketPy: rtol 1e-3, 1e-4, ... (its default absolute tolerances scaled by the same
   factor as rtol from its default 1e-6) is tightened until the apogee changes by less than
   0.1 m from one decade to the next; the tighter of those two is its converged solution.
@@ -54,7 +56,7 @@ MODEL = os.path.join(HERE, "matched.json")
 TIMED_MODEL = None  # set in main(): matched.json without h_max
 ACCURACY = 0.1  # m of apogee
 RTS_REFERENCE_RTOL = 1e-12
-RTS_RTOLS = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
+RTS_RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
 RPY_RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 # RocketPy's default Flight tolerances (rtol 1e-6 with these absolute tolerances)
 RPY_DEFAULT_RTOL = 1e-6
@@ -139,15 +141,18 @@ def main():
     ref = rts_flight(exe, RTS_REFERENCE_RTOL, 1)
     print(f"\nrts, converged (rtol {RTS_REFERENCE_RTOL:g}): apogee {ref['apogee']:.4f} m")
     print(f"{'rtol':>8} {'apogee m':>12} {'diff m':>10} {'steps':>7} {'evals':>7}")
-    rts_ok = []
+    within = []
     for r in RTS_RTOLS:
         x = rts_flight(exe, r, 1)
         d = x["apogee"] - ref["apogee"]
         print(f"{r:8.0e} {x['apogee']:12.4f} {d:10.4f} {x['steps']:7d} {x['evaluations']:7d}")
-        if abs(d) < ACCURACY:
-            rts_ok.append(r)
-    # loosest tolerance within 0.1 m (all tighter ones are within too, checked above)
-    rts_rtol = rts_ok[0] if rts_ok else RTS_REFERENCE_RTOL
+        within.append(abs(d) < ACCURACY)
+    # the loosest tolerance within 0.1 m whose tighter ones all are too
+    rts_rtol = RTS_REFERENCE_RTOL
+    for r, ok in reversed(list(zip(RTS_RTOLS, within))):
+        if not ok:
+            break
+        rts_rtol = r
 
     # ------------------------------------------------------------- RocketPy
     env = compare.rocketpy_matched_environment()

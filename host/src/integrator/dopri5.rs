@@ -26,7 +26,7 @@
 
 use std::mem;
 
-use super::support::{check_start, check_step, evaluate, first_non_finite};
+use super::support::{check_start, check_step, evaluate, evaluate_trial, first_non_finite};
 use super::{IntegratorError, OdeSystem, RhsError, Stats, StepLimits, Stepper, Tolerances};
 
 const C2: f64 = 1.0 / 5.0;
@@ -246,7 +246,7 @@ impl Dopri5 {
             }
             let failure = match first_non_finite(y_stage) {
                 Some(state) => Some(NonFiniteTrial::State(state)),
-                None => match evaluate(sys, &mut stats.evaluations, *t + h, y_stage, k2) {
+                None => match evaluate_trial(sys, &mut stats.evaluations, *t + h, y_stage, k2) {
                     Ok(()) => {
                         let mut sum = 0.0;
                         for i in 0..*n {
@@ -311,39 +311,39 @@ impl Dopri5 {
         for i in 0..n {
             y_stage[i] = y[i] + h * A21 * k1[i];
         }
-        if let Some(r) = stage(sys, evals, t + C2 * h, y_stage, k2)? {
+        if let Some(r) = stage(sys, evals, t + C2 * h, y_stage, k2, true)? {
             return Ok(Attempt::Rejected(r));
         }
         for i in 0..n {
             y_stage[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        if let Some(r) = stage(sys, evals, t + C3 * h, y_stage, k3)? {
+        if let Some(r) = stage(sys, evals, t + C3 * h, y_stage, k3, true)? {
             return Ok(Attempt::Rejected(r));
         }
         for i in 0..n {
             y_stage[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
         }
-        if let Some(r) = stage(sys, evals, t + C4 * h, y_stage, k4)? {
+        if let Some(r) = stage(sys, evals, t + C4 * h, y_stage, k4, true)? {
             return Ok(Attempt::Rejected(r));
         }
         for i in 0..n {
             y_stage[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
         }
-        if let Some(r) = stage(sys, evals, t + C5 * h, y_stage, k5)? {
+        if let Some(r) = stage(sys, evals, t + C5 * h, y_stage, k5, true)? {
             return Ok(Attempt::Rejected(r));
         }
         for i in 0..n {
             y_stage[i] =
                 y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
-        if let Some(r) = stage(sys, evals, t + h, y_stage, k6)? {
+        if let Some(r) = stage(sys, evals, t + h, y_stage, k6, true)? {
             return Ok(Attempt::Rejected(r));
         }
         for i in 0..n {
             y_new[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        if let Some(r) = stage(sys, evals, t_new, y_new, k7)? {
+        if let Some(r) = stage(sys, evals, t_new, y_new, k7, false)? {
             return Ok(Attempt::Rejected(r));
         }
 
@@ -574,19 +574,26 @@ impl Stepper for Dopri5 {
     }
 }
 
-/// Evaluates one stage at (t, y) into `k`, screening y first. `Ok(Some(_))`: the
-/// trial point is non-finite and the step must be rejected.
+/// Evaluates one stage at (t, y) into `k`, screening y first; `trial`: a point no step ends
+/// at ([`OdeSystem::rhs_trial`]). `Ok(Some(_))`: the trial point is non-finite and the step
+/// must be rejected.
 fn stage<S: OdeSystem>(
     sys: &mut S,
     evaluations: &mut u64,
     t: f64,
     y: &[f64],
     k: &mut [f64],
+    trial: bool,
 ) -> Result<Option<NonFiniteTrial<S::Error>>, IntegratorError<S::Error>> {
     if let Some(state) = first_non_finite(y) {
         return Ok(Some(NonFiniteTrial::State(state)));
     }
-    match evaluate(sys, evaluations, t, y, k) {
+    let evaluated = if trial {
+        evaluate_trial(sys, evaluations, t, y, k)
+    } else {
+        evaluate(sys, evaluations, t, y, k)
+    };
+    match evaluated {
         Ok(()) => Ok(None),
         Err(RhsError::NonFinite(e)) => Ok(Some(NonFiniteTrial::Rhs(e))),
         Err(RhsError::Fatal(source)) => Err(IntegratorError::Fatal { t, source }),

@@ -38,6 +38,18 @@ pub trait OdeSystem {
     /// Must have no side effects that survive a rejected step: steppers evaluate at
     /// trial points that may be discarded.
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError<Self::Error>>;
+
+    /// [`OdeSystem::rhs`] at a trial point: one the stepper will not keep as the end of a
+    /// step (DOPRI5's inner stages), so that the system may skip work only kept points need.
+    /// The derivatives must be the same.
+    fn rhs_trial(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &mut [f64],
+    ) -> Result<(), RhsError<Self::Error>> {
+        self.rhs(t, y, dydt)
+    }
 }
 
 /// Local error tolerances of an adaptive stepper: state i is controlled to

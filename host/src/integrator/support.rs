@@ -19,6 +19,18 @@ pub(super) fn evaluate<S: OdeSystem>(
     sys.rhs(t, y, dydt)
 }
 
+/// As [`evaluate`], at a trial point ([`OdeSystem::rhs_trial`]).
+pub(super) fn evaluate_trial<S: OdeSystem>(
+    sys: &mut S,
+    evaluations: &mut u64,
+    t: f64,
+    y: &[f64],
+    dydt: &mut [f64],
+) -> Result<(), RhsError<S::Error>> {
+    *evaluations += 1;
+    sys.rhs_trial(t, y, dydt)
+}
+
 /// Checks the arguments of `Stepper::start`.
 pub(super) fn check_start<E>(n: usize, t0: f64, y0: &[f64]) -> Result<(), IntegratorError<E>> {
     if !t0.is_finite() {

@@ -112,24 +112,38 @@ impl AirData {
             "Pa",
             "dynamic pressure rho V^2 / 2 on the airspeed, Pa",
         );
-        let alpha = d.output(
-            "angle_of_attack",
-            "rad",
-            "angle of attack atan2(w, u) of the air-relative velocity in body axes, in \
-             [-pi, pi] (0 when u = w = 0), rad",
-        );
-        let beta = d.output(
-            "sideslip",
-            "rad",
-            "sideslip angle asin(v/V) of the air-relative velocity in body axes, in \
-             [-pi/2, pi/2] (0 at V = 0), rad",
-        );
-        let alpha_total = d.output(
-            "total_angle_of_attack",
-            "rad",
-            "total angle of attack acos(u/V) between body x and the air-relative velocity, \
-             in [0, pi] (0 at V = 0), rad",
-        );
+        // The angles are diagnostic: skipped at trial calls when the derivatives' models read
+        // only the air-relative velocity, Mach number and dynamic pressure.
+        let alpha = d
+            .port(
+                "angle_of_attack",
+                1,
+                "rad",
+                "none",
+                "angle of attack atan2(w, u) of the air-relative velocity in body axes, in \
+                 [-pi, pi] (0 when u = w = 0), rad",
+            )
+            .diagnostic_output();
+        let beta = d
+            .port(
+                "sideslip",
+                1,
+                "rad",
+                "none",
+                "sideslip angle asin(v/V) of the air-relative velocity in body axes, in \
+                 [-pi/2, pi/2] (0 at V = 0), rad",
+            )
+            .diagnostic_output();
+        let alpha_total = d
+            .port(
+                "total_angle_of_attack",
+                1,
+                "rad",
+                "none",
+                "total angle of attack acos(u/V) between body x and the air-relative velocity, \
+                 in [0, pi] (0 at V = 0), rad",
+            )
+            .diagnostic_output();
         Ok(Box::new(AirData {
             velocity,
             wind,
@@ -198,6 +212,13 @@ impl Model for AirData {
                 "velocity_rel_body, wind_ned or a DCM is not finite: no air-relative velocity",
             ));
         }
+        io.set(self.velocity_air, &[u, vy, w]);
+        io.set_scalar(self.airspeed, speed);
+        io.set_scalar(self.mach, speed / a);
+        io.set_scalar(self.dynamic_pressure, 0.5 * rho * speed * speed);
+        if io.trial() {
+            return Ok(());
+        }
         let alpha = if u == 0.0 && w == 0.0 {
             0.0 // atan2(+-0, -0) would be +-pi
         } else {
@@ -213,10 +234,6 @@ impl Model for AirData {
                 (u / speed).clamp(-1.0, 1.0).acos(),
             )
         };
-        io.set(self.velocity_air, &[u, vy, w]);
-        io.set_scalar(self.airspeed, speed);
-        io.set_scalar(self.mach, speed / a);
-        io.set_scalar(self.dynamic_pressure, 0.5 * rho * speed * speed);
         io.set_scalar(self.alpha, alpha);
         io.set_scalar(self.beta, beta);
         io.set_scalar(self.alpha_total, alpha_total);

@@ -177,7 +177,7 @@ impl EarthModel {
                 "geodetic latitude (angle of the ellipsoid normal with the equator), rad",
             )
             .stage(0)
-            .output();
+            .diagnostic_output();
         let longitude = d
             .port(
                 "longitude",
@@ -187,7 +187,7 @@ impl EarthModel {
                 "longitude east of the prime meridian, in [-pi, pi], rad",
             )
             .stage(0)
-            .output();
+            .diagnostic_output();
         let dcm_ned = d
             .port(
                 "dcm_ned_from_ecef",
@@ -285,11 +285,20 @@ impl Model for EarthModel {
             Figure::OblateJ2 => gravity::j2_ecef(gm, a, io.scalar(self.j2), &r),
             Figure::Sphere => gravity::point_mass_ecef(gm, &r),
         };
-        let (geodetic, c) = Ellipsoid { a, f }.ecef_to_geodetic_ned(&r);
+        let ellipsoid = Ellipsoid { a, f };
         io.set(self.gravitation, &[g.x, g.y, g.z]);
-        io.set_scalar(self.altitude, geodetic.height);
-        io.set_scalar(self.latitude, geodetic.latitude);
-        io.set_scalar(self.longitude, geodetic.longitude);
+        let c = if io.trial() {
+            // The latitude and longitude (diagnostic) are not needed here: their atan2s skipped.
+            let (height, c) = ellipsoid.ecef_to_height_ned(&r);
+            io.set_scalar(self.altitude, height);
+            c
+        } else {
+            let (geodetic, c) = ellipsoid.ecef_to_geodetic_ned(&r);
+            io.set_scalar(self.altitude, geodetic.height);
+            io.set_scalar(self.latitude, geodetic.latitude);
+            io.set_scalar(self.longitude, geodetic.longitude);
+            c
+        };
         io.set(self.dcm_ned, &row_major(&c));
         Ok(())
     }

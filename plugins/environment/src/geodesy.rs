@@ -90,7 +90,7 @@ impl Ellipsoid {
     /// centre of an oblate ellipsoid maps to the north pole at height -b. Beyond 2a/epsilon
     /// (~6e22 m for the Earth) the Earth is treated as a point.
     pub fn ecef_to_geodetic(&self, r: &Vector3<f64>) -> Geodetic {
-        self.geodetic_and_trig(r).0
+        self.geodetic_and_trig::<true>(r).0
     }
 
     /// Geodetic coordinates of an ECEF position (m), as [`Ellipsoid::ecef_to_geodetic`], and the
@@ -100,11 +100,28 @@ impl Ellipsoid {
     /// the axis) rather than from sin_cos of the angles: equal to round-off (tested: entries
     /// within 4e-16 of `dcm_ned_from_ecef`), one sin_cos for the whole matrix at most.
     pub fn ecef_to_geodetic_ned(&self, r: &Vector3<f64>) -> (Geodetic, Matrix3<f64>) {
-        let (g, lat_trig, p) = self.geodetic_and_trig(r);
+        self.geodetic_ned::<true>(r)
+    }
+
+    /// The height (m) and the ECEF -> NED rotation of [`Ellipsoid::ecef_to_geodetic_ned`],
+    /// bit for bit, without forming the latitude and longitude angles where the rotation does
+    /// not need them (two `atan2` fewer off the special cases).
+    pub fn ecef_to_height_ned(&self, r: &Vector3<f64>) -> (f64, Matrix3<f64>) {
+        let (g, c) = self.geodetic_ned::<false>(r);
+        (g.height, c)
+    }
+
+    /// [`Ellipsoid::ecef_to_geodetic_ned`]; without `ANGLES` the latitude and longitude are
+    /// NaN where the rotation did not need them.
+    #[inline]
+    fn geodetic_ned<const ANGLES: bool>(&self, r: &Vector3<f64>) -> (Geodetic, Matrix3<f64>) {
+        let (g, lat_trig, p) = self.geodetic_and_trig::<ANGLES>(r);
         let (sin_lon, cos_lon) = if p > 0.0 && p.is_finite() {
             (r.y / p, r.x / p)
-        } else {
+        } else if ANGLES {
             g.longitude.sin_cos()
+        } else {
+            r.y.atan2(r.x).sin_cos()
         };
         let (sin_lat, cos_lat) = lat_trig.unwrap_or_else(|| g.latitude.sin_cos());
         (
@@ -126,12 +143,16 @@ impl Ellipsoid {
     /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`],
     /// off the special cases (beyond 2a/epsilon, spheres, the equatorial plane inside the
     /// evolute) the sine and cosine of the latitude (`None` in those cases), and the distance
-    /// from the axis `hypot(x, y)` (m).
+    /// from the axis `hypot(x, y)` (m). Without `ANGLES` the longitude, and the latitude
+    /// where its sine and cosine are returned, are NaN instead (not formed).
     #[inline]
-    fn geodetic_and_trig(&self, r: &Vector3<f64>) -> (Geodetic, Option<(f64, f64)>, f64) {
+    fn geodetic_and_trig<const ANGLES: bool>(
+        &self,
+        r: &Vector3<f64>,
+    ) -> (Geodetic, Option<(f64, f64)>, f64) {
         let (x, y, z) = (r.x, r.y, r.z);
         let p = x.hypot(y);
-        let longitude = y.atan2(x);
+        let longitude = if ANGLES { y.atan2(x) } else { f64::NAN };
         // The distance from the centre only where it is used: beyond 2a/epsilon (never
         // within `p + |z|` of it or less) and on spheres.
         let dist = || p.hypot(z);
@@ -183,12 +204,16 @@ impl Ellipsoid {
                 };
                 // The normal's direction (p / k2, z / k1) scaled by k1 k2 > 0: no divisions.
                 let (off_axis, along_axis) = (k1 * p, k2 * z);
-                latitude = along_axis.atan2(off_axis);
                 let normal = (off_axis * off_axis + along_axis * along_axis).sqrt();
                 height = (k1 - e2m) * normal / (k1 * k2);
                 if normal > 0.0 && normal.is_finite() {
                     lat_trig = Some((along_axis / normal, off_axis / normal));
                 }
+                latitude = if ANGLES || lat_trig.is_none() {
+                    along_axis.atan2(off_axis)
+                } else {
+                    f64::NAN
+                };
             } else {
                 // On the equatorial plane inside the evolute (oblate), or on the axis (prolate).
                 let zz = (if self.f >= 0.0 { e4 - pp } else { pp } / e2m).sqrt();

@@ -12,6 +12,7 @@
 //! | `domain_above` | input `value` (renamable), output `margin`             | margin = bound - value; a domain error when value > bound |
 //! | `constant_force` | contribution `force_body` (3, N, body)               | force_body + force_rate_body * t (rate default 0) |
 //! | `step_rate`    | input `time`, state `x`; breakpoint `next_breakpoint`  | dx/dt jumps to rates[k] at times[k] after the first enable (piecewise-linear x) |
+//! | `integral`     | input `rate` (renamable), state `x`                    | dx/dt = rate, from 0 |
 //! | `launch_velocity` | output `launch_velocity_rel_ecef` (3, m/s, ecef; renamable) | flat-Earth launch velocity from speed, elevation and azimuth |
 //!
 //! Port names, units, frames and sizes are parameters, so that a flight model can provoke
@@ -23,6 +24,7 @@ pub mod constant_force;
 pub mod exponential;
 pub mod faults;
 pub mod gain;
+pub mod integral;
 pub mod launch_velocity;
 pub mod sample_count;
 pub mod sample_hold;
@@ -47,6 +49,7 @@ pub static LIBRARY: Library = Library {
         constant_force::CONSTANT_FORCE,
         launch_velocity::LAUNCH_VELOCITY,
         step_rate::STEP_RATE,
+        integral::INTEGRAL,
     ],
 };
 
