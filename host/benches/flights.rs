@@ -232,12 +232,21 @@ impl Bench {
             black_box(&dydt);
         }
         let derivative_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        let t0 = Instant::now();
+        for k in 0..EVALS_PER_SAMPLE {
+            ev.evaluate_trial(black_box(times[(k % 2) as usize]), black_box(&y), &mut dydt)?;
+            black_box(&dydt);
+        }
+        let trial_ns = t0.elapsed().as_nanos() as f64 / EVALS_PER_SAMPLE as f64;
+        let trial_told = ev.trial_calls().len();
         let allocs = (allocations() - a0) as f64 / (2 * EVALS_PER_SAMPLE) as f64;
         drop(ev);
         drop(registry);
         Ok(EvalCost {
             full_ns,
             derivative_ns,
+            trial_ns,
+            trial_told,
             calls,
             derivative_calls,
             allocs,
@@ -549,7 +558,11 @@ struct CaseResult {
     deriv_dynamic: (f64, f64),
     deriv_static: (f64, f64),
     deriv_ratio: f64,
+    trial_dynamic: (f64, f64),
+    trial_static: (f64, f64),
     derivative_calls: usize,
+    /// Models told at the trial stages ([`Evaluator::trial_calls`]).
+    trial_told: usize,
     calls: usize,
     call_ns: f64,
     identical: bool,
@@ -563,8 +576,11 @@ struct CaseResult {
 struct EvalCost {
     full_ns: f64,
     derivative_ns: f64,
+    /// As `derivative_ns` at a trial stage ([`Evaluator::evaluate_trial`]).
+    trial_ns: f64,
     calls: usize,
     derivative_calls: usize,
+    trial_told: usize,
     allocs: f64,
 }
 
@@ -613,7 +629,8 @@ fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
     }
     let (mut ed, mut es, mut er, mut ec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut dd, mut ds, mut dr) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut calls, mut derivative_calls) = (0, 0);
+    let (mut td, mut ts) = (Vec::new(), Vec::new());
+    let (mut calls, mut derivative_calls, mut trial_told) = (0, 0, 0);
     let mut allocs_per_eval: f64 = 0.0;
     for _ in 0..b.repeats {
         let d = b.evaluation_ns(case, Linking::Dynamic)?;
@@ -621,6 +638,9 @@ fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
         allocs_per_eval = allocs_per_eval.max(s.allocs);
         calls = d.calls;
         derivative_calls = d.derivative_calls;
+        trial_told = d.trial_told;
+        td.push(d.trial_ns);
+        ts.push(s.trial_ns);
         ed.push(d.full_ns);
         es.push(s.full_ns);
         er.push(d.full_ns / s.full_ns);
@@ -646,7 +666,10 @@ fn bench_case(b: &Bench, case: &str) -> Result<CaseResult> {
         deriv_dynamic: median_iqr(&dd),
         deriv_static: median_iqr(&ds),
         deriv_ratio: median(&dr),
+        trial_dynamic: median_iqr(&td),
+        trial_static: median_iqr(&ts),
         derivative_calls,
+        trial_told,
         call_ns: median(&ec),
         identical: same_flight(&sd, &ss),
         summary: sd,
@@ -728,20 +751,31 @@ fn print_results(results: &[CaseResult]) {
     println!();
     println!(
         "One derivative evaluation (only the models the state derivatives need, as at each \
-         integrator stage), same point: dynamic vs static"
+         integrator stage), same point: dynamic vs static; trial: the same at DOPRI5's inner \
+         stages (5 of 6), where the models with unread diagnostic outputs (told) skip them"
     );
     println!(
-        "{:<38} {:>14} {:>14} {:>7} {:>5}",
-        "case", "deriv dyn ns", "deriv stat ns", "dyn/st", "calls"
+        "{:<38} {:>14} {:>14} {:>7} {:>5} {:>14} {:>14} {:>5}",
+        "case",
+        "deriv dyn ns",
+        "deriv stat ns",
+        "dyn/st",
+        "calls",
+        "trial dyn ns",
+        "trial stat ns",
+        "told"
     );
     for r in results {
         println!(
-            "{:<38} {:>14} {:>14} {:>7.3} {:>5}",
+            "{:<38} {:>14} {:>14} {:>7.3} {:>5} {:>14} {:>14} {:>5}",
             r.name,
             ns(r.deriv_dynamic),
             ns(r.deriv_static),
             r.deriv_ratio,
-            r.derivative_calls
+            r.derivative_calls,
+            ns(r.trial_dynamic),
+            ns(r.trial_static),
+            r.trial_told
         );
     }
 

@@ -7,7 +7,8 @@ Builds REV (release, workspace and the flights bench) in a git worktree under
 target/side-by-side/, builds this checkout, then alternates the two bench binaries for N
 rounds (default 8) so that both sides see the same machine states:
 - for each --case word (default: vsb30 and case06): the bench's single-evaluation figures
-  (full and derivative evaluation, dynamic and static, ns) and the in-memory flight (ms);
+  (full, derivative and trial-stage evaluation, dynamic and static, ns; a base without the
+  trial-stage figure is compared on its derivative evaluation) and the in-memory flight (ms);
 - for each --flight model (default: validation/rocketpy/matched.json without its h_max, rows
   every 1 s, rtol 1e-4, as validation/rocketpy/timing.py times it): its in-memory flight (us,
   RTS_BENCH_TIME_MODEL).
@@ -88,6 +89,10 @@ def case_figures(binary, cwd, case):
         f"{case} full evaluation, static (ns)": float(flight[6]),
         f"{case} derivative evaluation, dynamic (ns)": float(derivative[1]),
         f"{case} derivative evaluation, static (ns)": float(derivative[2]),
+        # the trial-stage figures (columns 6 and 7) from the revision that added them on
+        **({f"{case} trial-stage evaluation, dynamic (ns)": float(derivative[5]),
+            f"{case} trial-stage evaluation, static (ns)": float(derivative[6])}
+           if len(derivative) > 6 else {}),
         f"{case} flight in memory (ms)": float(memory[1]),
     }
 
@@ -153,8 +158,10 @@ def main():
     print(f"base {args.base} ({base_sha}) vs this checkout, {args.rounds} alternating rounds")
     print(f"{'figure':52} {'base min':>10} {'this min':>10} {'ratio':>6} "
           f"{'base med':>10} {'this med':>10} {'ratio':>6}")
-    for k in figures["base"]:
-        b, t = figures["base"][k], figures["this"][k]
+    for k in figures["this"]:
+        # A figure the base revision does not print compares with its derivative evaluation.
+        b = figures["base"].get(k) or figures["base"].get(k.replace("trial-stage", "derivative"))
+        t = figures["this"][k]
         bm, tm = min(b), min(t)
         bd, td = statistics.median(b), statistics.median(t)
         digits = 3 if max(b + t) < 10 else 1

@@ -8,7 +8,9 @@ use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
-use crate::wiring::{upstream_of, Body, Node, PhasePlan, Producer, SLOT_PHASE, SLOT_TIME};
+use crate::wiring::{
+    upstream_of, Body, Node, PhasePlan, Producer, Variable, SLOT_PHASE, SLOT_TIME,
+};
 
 /// A body with its store, ready to evaluate.
 pub struct Evaluator {
@@ -51,6 +53,8 @@ pub struct Evaluator {
 pub struct Schedule {
     passes: Vec<PhasePasses>,
     slots: SlotKinds,
+    /// The indices in the body's variables of its states (those an event records).
+    state_variables: Vec<usize>,
 }
 
 impl Schedule {
@@ -62,7 +66,14 @@ impl Schedule {
             .iter()
             .map(|plan| PhasePasses::of(body, plan, &slots))
             .collect();
-        Schedule { passes, slots }
+        let state_variables = (0..body.variables.len())
+            .filter(|&k| matches!(body.variables[k].producer, Producer::State(_)))
+            .collect();
+        Schedule {
+            passes,
+            slots,
+            state_variables,
+        }
     }
 
     /// The partial evaluation of phase `phase` of `body` (this schedule's body) that computes
@@ -487,6 +498,14 @@ impl Evaluator {
             .collect();
         names.dedup();
         names
+    }
+
+    /// The body's state variables, in declaration order.
+    pub fn state_variables(&self) -> impl Iterator<Item = &Variable> {
+        self.schedule
+            .state_variables
+            .iter()
+            .map(|&k| &self.body.variables[k])
     }
 
     /// The nodes an integrator stage runs in the current phase ([`Evaluator::evaluate_derivatives`]):

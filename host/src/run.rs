@@ -288,10 +288,7 @@ pub struct RunSummary {
 }
 
 fn states_of(ev: &Evaluator) -> indexmap::IndexMap<String, Vec<f64>> {
-    ev.body
-        .variables
-        .iter()
-        .filter(|v| matches!(v.producer, crate::wiring::Producer::State(_)))
+    ev.state_variables()
         .map(|v| (v.name.clone(), ev.store[v.slot..v.slot + v.size].to_vec()))
         .collect()
 }
