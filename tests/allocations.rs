@@ -16,9 +16,8 @@
 
 use rts_host::engine::{Evaluator, System as EngineSystem};
 use rts_host::integrator::{Dopri5, StepLimits, Stepper, Tolerances};
-use rts_host::loader::{LoadedLibrary, Registry};
 use rts_host::run::{prepare, run_in_memory, Prepared};
-use rts_tests::workspace_root;
+use rts_tests::{linked_registry, workspace_root};
 
 #[global_allocator]
 static ALLOCATOR: rts_host::alloc_count::CountingAllocator =
@@ -34,16 +33,7 @@ const CASES: &[&str] = &[
 ];
 
 fn prepared(case: &str) -> Prepared {
-    let mut reg = Registry::new();
-    for lib in [
-        &rts_environment::LIBRARY,
-        &rts_mass::LIBRARY,
-        &rts_aerodynamics::LIBRARY,
-        &rts_dynamics::LIBRARY,
-        &rts_auxiliary::LIBRARY,
-    ] {
-        reg.push(LoadedLibrary::linked(lib));
-    }
+    let reg = linked_registry();
     let flight = rts_host::config::load(&workspace_root().join(case)).unwrap();
     prepare(flight, reg).unwrap()
 }

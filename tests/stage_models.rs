@@ -217,20 +217,9 @@ fn the_first_stage_reuses_the_held_evaluation() {
 /// The evaluator of the first body of the flight model `path`, its libraries linked
 /// statically, and the start time.
 fn static_evaluator(path: &Path) -> (rts_host::engine::Evaluator, f64) {
-    use rts_host::loader::{LoadedLibrary, Registry};
     use rts_host::run::{prepare, Prepared};
 
-    let mut registry = Registry::new();
-    for lib in [
-        &rts_environment::LIBRARY,
-        &rts_mass::LIBRARY,
-        &rts_aerodynamics::LIBRARY,
-        &rts_dynamics::LIBRARY,
-        &rts_auxiliary::LIBRARY,
-        &rts_testkit::LIBRARY,
-    ] {
-        registry.push(LoadedLibrary::linked(lib));
-    }
+    let registry = rts_tests::linked_registry();
     let flight = rts_host::config::load(path).unwrap();
     let t0 = flight.model.start_time;
     let Prepared { bodies, .. } = prepare(flight, registry).unwrap();

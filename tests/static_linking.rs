@@ -4,22 +4,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use rts_host::loader::{LoadedLibrary, Registry};
-use rts_tests::{plugin_dir, run_rts, workspace_root};
-
-fn linked_registry() -> Registry {
-    let mut reg = Registry::new();
-    for lib in [
-        &rts_environment::LIBRARY,
-        &rts_mass::LIBRARY,
-        &rts_aerodynamics::LIBRARY,
-        &rts_dynamics::LIBRARY,
-        &rts_auxiliary::LIBRARY,
-    ] {
-        reg.push(LoadedLibrary::linked(lib));
-    }
-    reg
-}
+use rts_tests::{linked_registry, plugin_dir, run_rts, workspace_root};
 
 #[test]
 fn statically_linked_models_match_the_plugin_libraries_bit_for_bit() {

@@ -98,15 +98,7 @@ impl Schedule {
             .filter(|(n, &needed)| needed && !passes.constants.contains(n))
             .map(|(&n, _)| n)
             .collect();
-        let mut checked: Vec<usize> = nodes
-            .iter()
-            .filter_map(|n| match *n {
-                Node::Call(i, _) => Some(i),
-                Node::Sum(_) => None,
-            })
-            .collect();
-        checked.sort_unstable();
-        checked.dedup();
+        let checked = called_instances(&nodes);
         passes.cones.push(Cone {
             slots: slots.to_vec(),
             nodes,
@@ -237,6 +229,20 @@ fn trial_stages(body: &Body, plan: &PhasePlan, nodes: &[Node]) -> Vec<u32> {
         .collect()
 }
 
+/// The instances `nodes` call, ascending, each once.
+fn called_instances(nodes: &[Node]) -> Vec<usize> {
+    let mut called: Vec<usize> = nodes
+        .iter()
+        .filter_map(|n| match *n {
+            Node::Call(i, _) => Some(i),
+            Node::Sum(_) => None,
+        })
+        .collect();
+    called.sort_unstable();
+    called.dedup();
+    called
+}
+
 /// Append `r` to `ranges`, extending the last one if `r` starts where it ends; empty ranges
 /// are dropped.
 fn push_merged(ranges: &mut Vec<Range<usize>>, r: Range<usize>) {
@@ -271,15 +277,7 @@ impl PhasePasses {
         };
         let enabled = (0..plan.enabled.len()).filter(|&i| plan.enabled[i]);
         let rest = pick(false);
-        let mut checked_rest: Vec<usize> = rest
-            .iter()
-            .filter_map(|n| match *n {
-                Node::Call(i, _) => Some(i),
-                Node::Sum(_) => None,
-            })
-            .collect();
-        checked_rest.sort_unstable();
-        checked_rest.dedup();
+        let checked_rest = called_instances(&rest);
         let derivatives = pick(true);
         PhasePasses {
             all: plan.order.clone(),

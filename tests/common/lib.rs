@@ -7,6 +7,24 @@ use std::process::{Command, Output};
 pub mod nesc;
 pub mod nesc17;
 
+/// A registry of the model libraries linked statically into the test binary (environment,
+/// mass, aerodynamics, dynamics, auxiliary, testkit), driven through the same buffers as the
+/// dynamic ones.
+pub fn linked_registry() -> rts_host::loader::Registry {
+    let mut registry = rts_host::loader::Registry::new();
+    for lib in [
+        &rts_environment::LIBRARY,
+        &rts_mass::LIBRARY,
+        &rts_aerodynamics::LIBRARY,
+        &rts_dynamics::LIBRARY,
+        &rts_auxiliary::LIBRARY,
+        &rts_testkit::LIBRARY,
+    ] {
+        registry.push(rts_host::loader::LoadedLibrary::linked(lib));
+    }
+    registry
+}
+
 /// The workspace root (the folder holding the top-level Cargo.toml).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

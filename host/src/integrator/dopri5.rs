@@ -26,7 +26,7 @@
 
 use std::mem;
 
-use super::support::{check_start, check_step, evaluate, evaluate_trial, first_non_finite};
+use super::support::{check_start, check_step, evaluate, evaluate_at, first_non_finite};
 use super::{IntegratorError, OdeSystem, RhsError, Stats, StepLimits, Stepper, Tolerances};
 
 const C2: f64 = 1.0 / 5.0;
@@ -246,7 +246,7 @@ impl Dopri5 {
             }
             let failure = match first_non_finite(y_stage) {
                 Some(state) => Some(NonFiniteTrial::State(state)),
-                None => match evaluate_trial(sys, &mut stats.evaluations, *t + h, y_stage, k2) {
+                None => match evaluate_at(sys, &mut stats.evaluations, *t + h, y_stage, k2, true) {
                     Ok(()) => {
                         let mut sum = 0.0;
                         for i in 0..*n {
@@ -588,12 +588,7 @@ fn stage<S: OdeSystem>(
     if let Some(state) = first_non_finite(y) {
         return Ok(Some(NonFiniteTrial::State(state)));
     }
-    let evaluated = if trial {
-        evaluate_trial(sys, evaluations, t, y, k)
-    } else {
-        evaluate(sys, evaluations, t, y, k)
-    };
-    match evaluated {
+    match evaluate_at(sys, evaluations, t, y, k, trial) {
         Ok(()) => Ok(None),
         Err(RhsError::NonFinite(e)) => Ok(Some(NonFiniteTrial::Rhs(e))),
         Err(RhsError::Fatal(source)) => Err(IntegratorError::Fatal { t, source }),

@@ -15,20 +15,24 @@ pub(super) fn evaluate<S: OdeSystem>(
     y: &[f64],
     dydt: &mut [f64],
 ) -> Result<(), RhsError<S::Error>> {
-    *evaluations += 1;
-    sys.rhs(t, y, dydt)
+    evaluate_at(sys, evaluations, t, y, dydt, false)
 }
 
-/// As [`evaluate`], at a trial point ([`OdeSystem::rhs_trial`]).
-pub(super) fn evaluate_trial<S: OdeSystem>(
+/// As [`evaluate`], at a trial point ([`OdeSystem::rhs_trial`]) if `trial`.
+pub(super) fn evaluate_at<S: OdeSystem>(
     sys: &mut S,
     evaluations: &mut u64,
     t: f64,
     y: &[f64],
     dydt: &mut [f64],
+    trial: bool,
 ) -> Result<(), RhsError<S::Error>> {
     *evaluations += 1;
-    sys.rhs_trial(t, y, dydt)
+    if trial {
+        sys.rhs_trial(t, y, dydt)
+    } else {
+        sys.rhs(t, y, dydt)
+    }
 }
 
 /// Checks the arguments of `Stepper::start`.
