@@ -140,30 +140,19 @@ pub fn prepare_logging(
 fn schedule_of(body: &Body, columns: &[usize], partial: bool) -> Schedule {
     let mut schedule = Schedule::of(body);
     if partial {
-        let mut slots = Vec::new();
+        let mut members = Vec::new();
         for (k, plan) in body.phases.iter().enumerate() {
             schedule.cone(body, k, columns);
-            slots.clear();
-            crossing_slots(&plan.until, &mut slots);
-            for &slot in &slots {
-                schedule.cone(body, k, &[slot]);
+            members.clear();
+            leaf_conditions(&plan.until, &mut members);
+            for member in &members {
+                if let EndCondition::Crossing { slot, .. } = member {
+                    schedule.cone(body, k, &[*slot]);
+                }
             }
         }
     }
     schedule
-}
-
-/// The store slots of the crossings in `until`, in JSON order, into `out`.
-fn crossing_slots(until: &EndCondition, out: &mut Vec<usize>) {
-    match until {
-        EndCondition::Crossing { slot, .. } => out.push(*slot),
-        EndCondition::Any(m) | EndCondition::All(m) => {
-            for c in m {
-                crossing_slots(c, out);
-            }
-        }
-        EndCondition::Time(_) | EndCondition::After { .. } => {}
-    }
 }
 
 /// The variables of `parent` that a separated body's connections name
