@@ -419,17 +419,12 @@ impl Evaluator {
         y: &[f64],
         dydt: &mut [f64],
     ) -> Result<(), RunError> {
-        if self.holds(t, y) {
-            dydt.copy_from_slice(&self.last_dydt);
-            return Ok(());
+        if self.stage_pass(t, y, dydt, Pass::Derivatives)? {
+            self.last_dydt.copy_from_slice(dydt);
+            self.current_phase = self.phase;
+            self.current = true;
+            self.partial = true;
         }
-        self.states_to_store(y);
-        self.begin_evaluation(t, dydt);
-        self.run_nodes(t, dydt, Pass::Derivatives)?;
-        self.last_dydt.copy_from_slice(dydt);
-        self.current_phase = self.phase;
-        self.current = true;
-        self.partial = true;
         Ok(())
     }
 
@@ -438,13 +433,26 @@ impl Evaluator {
     /// need reads are told so and may skip them, so the store does not hold a finished
     /// evaluation afterwards (nothing reuses it).
     pub fn evaluate_trial(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RunError> {
+        self.stage_pass(t, y, dydt, Pass::Trial).map(|_| ())
+    }
+
+    /// `pass` (derivatives or trial) at (t, y), or the held evaluation's derivatives copied
+    /// when the store holds (t, y); whether it evaluated.
+    fn stage_pass(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &mut [f64],
+        pass: Pass,
+    ) -> Result<bool, RunError> {
         if self.holds(t, y) {
             dydt.copy_from_slice(&self.last_dydt);
-            return Ok(());
+            return Ok(false);
         }
         self.states_to_store(y);
         self.begin_evaluation(t, dydt);
-        self.run_nodes(t, dydt, Pass::Trial)
+        self.run_nodes(t, dydt, pass)?;
+        Ok(true)
     }
 
     /// The integrator state vector as currently held in the store.
