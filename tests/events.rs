@@ -31,12 +31,19 @@ struct Apogee {
     steps: u64,
 }
 
-/// Fly `model` with its integrator's rtol set to `rtol` through the built host in a fresh
-/// folder; return the single event `phase:apogee` of its single body.
-fn fly(model: &Value, rtol: f64, label: &str) -> Apogee {
+/// Both ways of landing on the event (`integrator.event_landing`): integrating again to it,
+/// or the dense output the crossing was located on. The event time is located on the dense
+/// output either way; the bounds below hold for the state at the event of both.
+const LANDINGS: [&str; 2] = ["step", "dense_output"];
+
+/// Fly `model` with its integrator's rtol set to `rtol` and `event_landing` set to `landing`
+/// through the built host in a fresh folder; return the single event `phase:apogee` of its
+/// single body.
+fn fly(model: &Value, rtol: f64, landing: &str, label: &str) -> Apogee {
     let mut model = model.clone();
     model["integrator"]["rtol"] = rtol.into();
-    let summary = fly_model(&model, label, 0).summary();
+    model["integrator"]["event_landing"] = landing.into();
+    let summary = fly_model(&model, &format!("{label}-{landing}"), 0).summary();
     let body = &summary["bodies"][0];
     let events = body["events"].as_array().unwrap();
     assert_eq!(events.len(), 1, "one event: {events:?}");
@@ -58,6 +65,17 @@ fn fly(model: &Value, rtol: f64, label: &str) -> Apogee {
         velocity: state("motion.velocity_eci"),
         steps: body["stats"]["steps"].as_u64().unwrap(),
     }
+}
+
+/// (rtol, folder label, landing) of every flight of a test: both tolerances, both landings.
+fn flights(name: &str) -> Vec<(f64, String, &'static str)> {
+    let mut out = Vec::new();
+    for landing in LANDINGS {
+        for (rtol, tightness) in [(RTOL_TIGHT, "tight"), (RTOL_LOOSE, "loose")] {
+            out.push((rtol, format!("{name}-{tightness}"), landing));
+        }
+    }
+    out
 }
 
 fn number(v: &Value, what: &str) -> f64 {
@@ -150,12 +168,12 @@ fn apogee_of_a_radial_kepler_shot_is_located_to_1e_9_s() {
 
     // Gravitation at the apogee: the velocity's rate of change there.
     let g_apogee = mu / (r_max * r_max);
-    for (rtol, label) in [(RTOL_TIGHT, "kepler-tight"), (RTOL_LOOSE, "kepler-loose")] {
-        let e = fly(&model, rtol, label);
+    for (rtol, label, landing) in flights("kepler") {
+        let e = fly(&model, rtol, landing, &label);
         let dt = e.time - t_ref;
         let dr = e.position[0] - r_max;
         eprintln!(
-            "radial Kepler, rtol {rtol:e}: apogee at {} s ({} steps), error {dt:e} s; \
+            "radial Kepler, rtol {rtol:e}, landing {landing}: apogee at {} s ({} steps), error {dt:e} s; \
              state there: r {} m ({dr:e} m from r_max), v {:?} m/s ({:e} s of flight at the \
              apogee's gravitation)",
             e.time,
@@ -232,12 +250,12 @@ fn apogee_of_a_shot_with_linear_drag_is_located_to_1e_9_s() {
     assert!(v_at(t_ref).abs() < 1e-13 * (v0 + g / k));
     assert!((z_at(t_ref) - z_ref).abs() < 1e-13 * z_ref);
 
-    for (rtol, label) in [(RTOL_TIGHT, "drag-tight"), (RTOL_LOOSE, "drag-loose")] {
-        let e = fly(&model, rtol, label);
+    for (rtol, label, landing) in flights("drag") {
+        let e = fly(&model, rtol, landing, &label);
         let dt = e.time - t_ref;
         let dz = e.position[2] - z_ref;
         eprintln!(
-            "linear drag, rtol {rtol:e}: apogee at {} s ({} steps), error {dt:e} s; state \
+            "linear drag, rtol {rtol:e}, landing {landing}: apogee at {} s ({} steps), error {dt:e} s; state \
              there: z {} m ({dz:e} m from the closed form), v {:?} m/s ({:e} s of flight at g)",
             e.time,
             e.steps,
@@ -294,12 +312,12 @@ fn apogee_in_uniform_gravity_is_located_to_1e_12_s() {
     let t_ref = v0 / g;
     let z_ref = v0 * v0 / (2.0 * g);
     eprintln!("uniform gravity: g = {g} m/s^2, v0 = {v0} m/s; apogee at {t_ref} s, {z_ref} m");
-    for (rtol, label) in [(RTOL_TIGHT, "vacuum-tight"), (RTOL_LOOSE, "vacuum-loose")] {
-        let e = fly(&model, rtol, label);
+    for (rtol, label, landing) in flights("vacuum") {
+        let e = fly(&model, rtol, landing, &label);
         let dt = e.time - t_ref;
         let dz = e.position[2] - z_ref;
         eprintln!(
-            "uniform gravity, rtol {rtol:e}: apogee at {} s ({} steps), error {dt:e} s; state \
+            "uniform gravity, rtol {rtol:e}, landing {landing}: apogee at {} s ({} steps), error {dt:e} s; state \
              there: z {} m ({dz:e} m), v {:?} m/s",
             e.time, e.steps, e.position[2], e.velocity
         );

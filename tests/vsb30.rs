@@ -386,6 +386,54 @@ fn vsb30_365kg_flies_inside_the_flight_record_and_keeps_its_figures() {
     check_pins("vsb30 365 kg", &got, PINS_365);
 }
 
+/// The sum of every body's graph evaluations of a flight.
+fn evaluations(f: &Flight) -> u64 {
+    f.summary["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["evaluations"].as_u64().unwrap())
+        .sum()
+}
+
+/// `integrator.event_landing` `dense_output` (the state at each crossing from the dense output
+/// the crossing was located on) against the default landing by a step: the figures move by
+/// far less than the convergence bounds at rtol 1e-5 (apogee 1 m, impact points
+/// 10 m; measured 0.3 mm and 2 mm), with fewer evaluations (no step again to each
+/// crossing; ~70 of ~32 000 here: most of this flight's phases end at a time).
+#[test]
+fn vsb30_dense_output_landing_stays_within_the_convergence_bounds() {
+    let mut model = load("vsb30.json");
+    absolute_eng_files(&mut model);
+    let step = fly(&model, "vsb30-landing-step");
+    model["integrator"]["event_landing"] = "dense_output".into();
+    let dense = fly(&model, "vsb30-landing-dense");
+    check_bodies(&model, &dense);
+    let (a, b) = (figures(&step), figures(&dense));
+    let apogee = figure(&b, "payload.apogee_m") - figure(&a, "payload.apogee_m");
+    println!("dense-output landing: apogee {apogee:e} m from the step landing");
+    assert!(apogee.abs() < 1.0, "apogee moved by {apogee} m");
+    // Metres per degree of latitude near the launch site, and of longitude at its latitude
+    // (Alcantara, 2.3 deg S): within 1 % of the local radii of curvature, plenty for a
+    // 10 m bound.
+    let m_per_deg = 6.378e6_f64.to_radians();
+    for body in ["s31_spent", "yoyo_1", "yoyo_2", "s30_spent", "payload"] {
+        let lat = |f: &[(String, f64)]| figure(f, &format!("{body}.impact_latitude_deg"));
+        let lon = |f: &[(String, f64)]| figure(f, &format!("{body}.impact_longitude_deg"));
+        let north = (lat(&b) - lat(&a)) * m_per_deg;
+        let east = (lon(&b) - lon(&a)) * m_per_deg * lat(&a).to_radians().cos();
+        let moved = north.hypot(east);
+        println!("dense-output landing: {body} impact point {moved:.4} m from the step landing");
+        assert!(moved < 10.0, "{body}: impact point moved by {moved} m");
+    }
+    let (ea, eb) = (evaluations(&step), evaluations(&dense));
+    println!("evaluations: step landing {ea}, dense-output landing {eb}");
+    assert!(
+        eb < ea,
+        "dense-output landing {eb} evaluations, step landing {ea}"
+    );
+}
+
 /// The roll rate (deg/s) against time of the stack and then the upper stack (to the yo-yo
 /// release) of `flight`.
 fn roll_history(f: &Flight) -> Vec<(f64, f64)> {

@@ -9,9 +9,9 @@ rounds (default 8) so that both sides see the same machine states:
 - for each --case word (default: vsb30 and case06): the bench's single-evaluation figures
   (full, derivative and trial-stage evaluation, dynamic and static, ns; a base without the
   trial-stage figure is compared on its derivative evaluation) and the in-memory flight (ms);
-- for each --flight model (default: validation/rocketpy/matched.json without its h_max, rows
-  every 1 s, rtol 1e-4, as validation/rocketpy/timing.py times it): its in-memory flight (us,
-  RTS_BENCH_TIME_MODEL).
+- for each --flight model (default: each revision's own validation/rocketpy/matched.json
+  without its h_max, rows every 1 s, at --rtol (default 1e-3, where validation/rocketpy/
+  timing.py times it)): its in-memory flight (us, RTS_BENCH_TIME_MODEL).
 Prints per side the minimum and the median over the rounds of each figure (each round's
 figure is itself the bench's median), and the ratio this / base. Noise only ever adds time,
 so the minima are the steadiest comparison; the medians show the spread.
@@ -108,9 +108,10 @@ def flight_figure(binary, cwd, model, rtol, interval):
     return {f"{os.path.basename(model)} in memory (us)": 1e6 * data["median_s"]}
 
 
-def timed_rocketpy_model():
-    """matched.json without h_max, written beside it (its data files resolve there)."""
-    here = os.path.join(ROOT, "validation", "rocketpy")
+def timed_rocketpy_model(tree):
+    """`tree`'s own matched.json (each side flies its revision's settings) without h_max,
+    written beside it (its data files resolve there)."""
+    here = os.path.join(tree, "validation", "rocketpy")
     with open(os.path.join(here, "matched.json")) as f:
         model = json.load(f)
 
@@ -136,21 +137,21 @@ def main():
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--case", action="append", help="bench case filter (repeatable)")
     ap.add_argument("--flight", action="append", help="flight model for RTS_BENCH_TIME_MODEL")
-    ap.add_argument("--rtol", default="1e-4", help="rtol of the --flight models")
+    ap.add_argument("--rtol", default="1e-3", help="rtol of the --flight models")
     ap.add_argument("--interval", default="1.0", help="row interval of the --flight models, s")
     args = ap.parse_args()
     cases = args.case or ["vsb30", "case06"]
-    flights = [os.path.abspath(f) for f in args.flight] if args.flight else \
-        [timed_rocketpy_model()]
     base_tree, base_sha = worktree(args.base)
     sides = {"base": (bench_binary(base_tree), base_tree), "this": (bench_binary(ROOT), ROOT)}
+    flights = {side: [os.path.abspath(f) for f in args.flight] if args.flight else
+               [timed_rocketpy_model(tree)] for side, (_, tree) in sides.items()}
     figures = {"base": {}, "this": {}}
     for r in range(args.rounds):
         for side, (binary, tree) in sides.items():
             got = {}
             for case in cases:
                 got.update(case_figures(binary, tree, case))
-            for model in flights:
+            for model in flights[side]:
                 got.update(flight_figure(binary, tree, model, args.rtol, args.interval))
             for k, v in got.items():
                 figures[side].setdefault(k, []).append(v)

@@ -239,6 +239,25 @@ pub struct IntegratorConfig {
     /// Which models run at the integrator's trial stages.
     #[serde(default)]
     pub stage_models: StageModels,
+    /// How the integration lands on a crossing that ends a phase.
+    #[serde(default)]
+    pub event_landing: EventLanding,
+}
+
+/// Where the state at a phase-ending crossing comes from.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EventLanding {
+    /// Integrate again from the start of the step that contains the crossing to its time
+    /// (default): the state at the event is the end of a step, as accurate as any, also when
+    /// the step spanned a jump of the derivatives that no breakpoint announced.
+    #[default]
+    Step,
+    /// The dense output of the step that contains the crossing, at its time (as MATLAB's
+    /// ode45 and RocketPy land on events): no re-integration (about 7 evaluations fewer per
+    /// event), an error of the order of the step's local error (DOPRI5's 4th-order
+    /// interpolant, the one the crossing was located on). dopri5 only.
+    DenseOutput,
 }
 
 /// Which models run at the integrator's trial stages.
@@ -652,6 +671,13 @@ fn check(loaded: &LoadedFlightModel) -> Result<(), ConfigError> {
         Method::Rk4 if i.step.is_none() => {
             return Err(invalid(path, "integrator.step is required for rk4"))
         }
+        Method::Rk4 if i.event_landing == EventLanding::DenseOutput => {
+            return Err(invalid(
+                path,
+                "integrator.event_landing `dense_output` needs method dopri5 \
+                 (rk4's interpolant is cubic, less accurate than its steps)",
+            ))
+        }
         _ => {}
     }
     for (k, v) in &i.atol {
@@ -691,6 +717,36 @@ mod tests {
         let m = parse(Path::new("t.json"), MINIMAL).unwrap();
         assert_eq!(m.bodies().len(), 1);
         assert_eq!(m.model.output.interval, 0.1);
+    }
+
+    #[test]
+    fn event_landing_defaults_to_a_step_and_dense_output_needs_dopri5() {
+        let m = parse(Path::new("t.json"), MINIMAL).unwrap();
+        assert_eq!(m.model.integrator.event_landing, EventLanding::Step);
+        let dense = MINIMAL.replace(
+            r#""rtol": 1e-9}"#,
+            r#""rtol": 1e-9, "event_landing": "dense_output"}"#,
+        );
+        let m = parse(Path::new("t.json"), &dense).unwrap();
+        assert_eq!(m.model.integrator.event_landing, EventLanding::DenseOutput);
+        let rk4 = MINIMAL.replace(
+            r#""method": "dopri5", "rtol": 1e-9}"#,
+            r#""method": "rk4", "step": 0.01, "event_landing": "dense_output"}"#,
+        );
+        let err = parse(Path::new("t.json"), &rk4).unwrap_err().to_string();
+        assert!(
+            err.contains("t.json")
+                && err.contains("event_landing `dense_output` needs method dopri5"),
+            "{err}"
+        );
+        let unknown = MINIMAL.replace(
+            r#""rtol": 1e-9}"#,
+            r#""rtol": 1e-9, "event_landing": "near"}"#,
+        );
+        let err = parse(Path::new("t.json"), &unknown)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown variant `near`"), "{err}");
     }
 
     #[test]

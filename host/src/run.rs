@@ -6,7 +6,7 @@ use std::sync::Arc;
 use rts_plugin_api::LogSink;
 use serde::Serialize;
 
-use crate::config::{CrossingDirection, LoadedFlightModel, Method};
+use crate::config::{CrossingDirection, EventLanding, LoadedFlightModel, Method};
 use crate::engine::{ConeId, Evaluator, Schedule, System};
 use crate::error::{HostError, RunError, WiringError, WiringProblem};
 use crate::integrator::{
@@ -321,6 +321,10 @@ fn provenance_of(flight: &LoadedFlightModel, registry: &Registry) -> serde_json:
         "integrator": {
             "method": format!("{:?}", i.method).to_lowercase(), "rtol": i.rtol, "atol": i.atol,
             "h_init": i.h_init, "h_min": i.h_min, "h_max": i.h_max, "step": i.step,
+            "event_landing": match i.event_landing {
+                EventLanding::Step => "step",
+                EventLanding::DenseOutput => "dense_output",
+            },
         },
         "cpu": cpu_model(),
     })
@@ -1035,6 +1039,7 @@ fn fly(
     let t_start = *t;
     let mut clock = DiscreteClock::new(ev, t_start);
     let mut spare_stepper = None;
+    let dense_landing = flight.model.integrator.event_landing == EventLanding::DenseOutput;
     ev.states_from_store(y);
     for k in 0..ev.body.phases.len() {
         ev.phase = k;
@@ -1184,13 +1189,18 @@ fn fly(
                 }
             }
             if let Some(t_event) = crossing_end {
-                // Land on the event by integrating again from the start of the step: the
-                // dense output of a step that spans a discontinuity of the right-hand side
-                // (a thrust cut-off at burnout) is less accurate than steps ending there.
+                // Land on the event by integrating again from the start of the step (unless
+                // `event_landing` is `dense_output`): the dense output of a step that spans
+                // a discontinuity of the right-hand side (a thrust cut-off at burnout) is
+                // less accurate than steps ending there.
                 if t_event == t_new {
                     // The step ended on the event (a crossing exactly at a breakpoint or at
                     // the step's end): its end state is the state at the event.
                     write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_new, false)?;
+                } else if t_event > t_prev && dense_landing {
+                    // The state the crossing was located on.
+                    write_grid_rows(progress, &stepper, ev, &mut y_event, dydt, t_event, false)?;
+                    stepper.dense(t_event, y);
                 } else if t_event > t_prev {
                     // One step over the whole span first: shorter than the accepted step
                     // that contained the event, and no longer across it.
