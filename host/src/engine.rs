@@ -875,16 +875,51 @@ fn gather(buf: &mut [f64], store: &[f64], from: &[u32]) {
 #[inline]
 fn all_finite(values: &[f64]) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    let mut bad = 0u64;
+    const EXPONENT_ONE: u64 = 0x0010_0000_0000_0000;
+    // Adding one to the exponent field carries into the sign bit only from all ones.
+    let mut carry = 0u64;
     for v in values {
-        bad |= u64::from(v.to_bits() & EXPONENT == EXPONENT);
+        carry |= (v.to_bits() & EXPONENT) + EXPONENT_ONE;
     }
-    bad == 0
+    carry >> 63 == 0
 }
 
 #[cfg(test)]
 mod tests {
     use super::just_before;
+
+    #[test]
+    fn all_finite_tells_every_non_finite_value_from_every_finite_one() {
+        use super::all_finite;
+        let finite = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            1.0,
+            -1.0,
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+        ];
+        assert!(all_finite(&finite));
+        assert!(all_finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -f64::NAN] {
+            for at in 0..=finite.len() {
+                let mut values = finite.to_vec();
+                values.insert(at, bad);
+                assert!(!all_finite(&values), "{bad} at {at}");
+            }
+        }
+        // Every exponent below all ones, with the mantissa's and sign's extremes.
+        for exponent in 0..0x7ffu64 {
+            for tail in [0, 1, 0x000f_ffff_ffff_ffff, 1 << 63] {
+                let v = f64::from_bits(exponent << 52 | tail);
+                assert!(all_finite(&[v]), "{v:e}");
+            }
+        }
+    }
 
     #[test]
     fn just_before_is_the_next_float_down() {
