@@ -44,6 +44,26 @@ pub struct Evaluator {
     /// The phase whose constant models' outputs ([`PhasePasses::constants`]) the store holds;
     /// none after a call that may change a model (an event, a discrete update).
     constants_of: Option<usize>,
+    /// The models' states in the store and in the state vector, of the models that have any.
+    state_blocks: Vec<StateBlock>,
+}
+
+/// One model's states: `len` store values from `slot`, the state vector's from `y_offset`.
+#[derive(Clone, Copy, Debug)]
+struct StateBlock {
+    slot: usize,
+    y_offset: usize,
+    len: usize,
+}
+
+impl StateBlock {
+    fn store(&self) -> Range<usize> {
+        self.slot..self.slot + self.len
+    }
+
+    fn y(&self) -> Range<usize> {
+        self.y_offset..self.y_offset + self.len
+    }
 }
 
 /// What evaluating a wired body runs besides its models: per phase, what each pass calls and
@@ -327,7 +347,18 @@ impl Evaluator {
         let n = body.layouts.len();
         let n_states = body.n_states;
         let schedule = body.schedule.take().unwrap_or_else(|| Schedule::of(&body));
+        let state_blocks = body
+            .layouts
+            .iter()
+            .filter(|l| l.n_states > 0)
+            .map(|l| StateBlock {
+                slot: l.state_slot,
+                y_offset: l.y_offset,
+                len: l.n_states,
+            })
+            .collect();
         Evaluator {
+            state_blocks,
             store: body.initial_store.clone(),
             body,
             inputs,
@@ -375,10 +406,10 @@ impl Evaluator {
 
     /// Whether the store's states are bitwise `y`.
     fn holds_states(&self, y: &[f64]) -> bool {
-        self.body.layouts.iter().all(|l| {
-            self.store[l.state_slot..l.state_slot + l.n_states]
+        self.state_blocks.iter().all(|b| {
+            self.store[b.store()]
                 .iter()
-                .zip(&y[l.y_offset..l.y_offset + l.n_states])
+                .zip(&y[b.y()])
                 .all(|(a, b)| a.to_bits() == b.to_bits())
         })
     }
@@ -457,16 +488,14 @@ impl Evaluator {
 
     /// The integrator state vector as currently held in the store.
     pub fn states_from_store(&self, y: &mut [f64]) {
-        for l in &self.body.layouts {
-            y[l.y_offset..l.y_offset + l.n_states]
-                .copy_from_slice(&self.store[l.state_slot..l.state_slot + l.n_states]);
+        for b in &self.state_blocks {
+            y[b.y()].copy_from_slice(&self.store[b.store()]);
         }
     }
 
     fn states_to_store(&mut self, y: &[f64]) {
-        for l in &self.body.layouts {
-            self.store[l.state_slot..l.state_slot + l.n_states]
-                .copy_from_slice(&y[l.y_offset..l.y_offset + l.n_states]);
+        for b in &self.state_blocks {
+            self.store[b.store()].copy_from_slice(&y[b.y()]);
         }
     }
 
