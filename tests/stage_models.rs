@@ -254,12 +254,25 @@ fn case6_flying_north(read_latitude: bool) -> Value {
 /// evaluation. Where a model the derivatives need reads the latitude (an integral of it),
 /// the Earth model's calls stay complete at every stage (with a stale latitude at the trial
 /// stages the integral, and so the flight, would differ from `stage_models` = `all`).
+///
+/// Both integrators: DOPRI5's inner stages and RK4's k2, k3 and k4 are trial points.
 #[test]
 fn diagnostic_outputs_are_skipped_only_where_no_derivative_reads_them() {
     let dir = TempDir::new("diagnostic-outputs");
-    for read_latitude in [false, true] {
-        let model = case6_flying_north(read_latitude);
-        let path = dir.path().join(format!("case6_north_{read_latitude}.json"));
+    for (read_latitude, method) in [
+        (false, "dopri5"),
+        (true, "dopri5"),
+        (false, "rk4"),
+        (true, "rk4"),
+    ] {
+        let mut model = case6_flying_north(read_latitude);
+        if method == "rk4" {
+            // Case 6's rows are 0.1 s apart; 20 ms steps.
+            model["integrator"] = serde_json::json!({"method": "rk4", "step": 0.02});
+        }
+        let path = dir
+            .path()
+            .join(format!("case6_north_{read_latitude}_{method}.json"));
         std::fs::write(&path, serde_json::to_string_pretty(&model).unwrap()).unwrap();
         let (ev, _) = static_evaluator(&path);
         let told = ev.trial_calls();

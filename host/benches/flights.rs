@@ -31,7 +31,8 @@
 //!   summary, no files; freeing the wired bodies and unloading the libraries afterwards, the
 //!   counterpart of loading and wiring, is not timed).
 //!
-//! - a per-model breakdown of one evaluation (VSB-30's stack, upper and payload, NESC case 6):
+//! - a per-model breakdown of one evaluation (VSB-30's stack, upper and payload, NESC case 6,
+//!   the RocketPy-comparable rocket on the rail and in the boost):
 //!   every model call of the phase's order timed alone, statically linked
 //!   (`RTS_BENCH_BREAKDOWN=1`: only that).
 //!
@@ -310,6 +311,10 @@ const BREAKDOWNS: &[(&str, &[(&str, &str)])] = &[
     (
         "flight-models/nesc/case06_sphere_ellipsoidal.json",
         &[("", "")],
+    ),
+    (
+        "validation/rocketpy/matched.json",
+        &[("", "rail"), ("", "boost")],
     ),
 ];
 

@@ -3,7 +3,9 @@
 //! Each step evaluates f at the new point as well (4 evaluations per step: k2, k3,
 //! k4 and the end point), so `dydt()` is always available and the dense output is
 //! the cubic Hermite interpolant of (t_prev, y_prev, f_prev) and (t, y, f), which is
-//! O(h^4) accurate like the step. Any failed evaluation ends the integration: a
+//! O(h^4) accurate like the step. k2, k3 and k4 are trial points
+//! ([`OdeSystem::rhs_trial`]: no step ends there), the end point a complete evaluation.
+//! Any failed evaluation ends the integration: a
 //! fixed-step method has nothing to retry with.
 //!
 //! The step grid is `t_base + k h`, with `t_base` the start time or the last time a
@@ -12,7 +14,7 @@
 
 use std::mem;
 
-use super::support::{check_start, check_step, evaluate, first_non_finite};
+use super::support::{check_start, check_step, evaluate, evaluate_at, first_non_finite};
 use super::{IntegratorError, OdeSystem, RhsError, Stats, Stepper};
 
 /// Relative distance to `t_stop` (in steps) within which a step lands on it.
@@ -109,19 +111,19 @@ impl Rk4 {
         for i in 0..n {
             y_stage[i] = y[i] + 0.5 * h * f[i];
         }
-        stage(sys, evals, t, h, t + 0.5 * h, y_stage, k2)?;
+        stage(sys, evals, t, h, t + 0.5 * h, y_stage, k2, true)?;
         for i in 0..n {
             y_stage[i] = y[i] + 0.5 * h * k2[i];
         }
-        stage(sys, evals, t, h, t + 0.5 * h, y_stage, k3)?;
+        stage(sys, evals, t, h, t + 0.5 * h, y_stage, k3, true)?;
         for i in 0..n {
             y_stage[i] = y[i] + h * k3[i];
         }
-        stage(sys, evals, t, h, t_new, y_stage, k4)?;
+        stage(sys, evals, t, h, t_new, y_stage, k4, true)?;
         for i in 0..n {
             y_new[i] = y[i] + h / 6.0 * (f[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
-        stage(sys, evals, t, h, t_new, y_new, f_new)?;
+        stage(sys, evals, t, h, t_new, y_new, f_new, false)?;
         match first_non_finite(f_new) {
             Some(state) => Err(IntegratorError::NonFiniteState { t, state }),
             None => Ok(()),
@@ -236,8 +238,10 @@ impl Stepper for Rk4 {
     }
 }
 
-/// Evaluates one stage at (t_stage, y) into `k`; a non-finite y or any model error
-/// ends the step from `t` of size `h`.
+/// Evaluates one stage at (t_stage, y) into `k`, as a trial point ([`OdeSystem::rhs_trial`])
+/// if `trial` (k2, k3 and k4: no step ends there); a non-finite y or any model error ends
+/// the step from `t` of size `h`.
+#[allow(clippy::too_many_arguments)]
 fn stage<S: OdeSystem>(
     sys: &mut S,
     evaluations: &mut u64,
@@ -246,11 +250,12 @@ fn stage<S: OdeSystem>(
     t_stage: f64,
     y: &[f64],
     k: &mut [f64],
+    trial: bool,
 ) -> Result<(), IntegratorError<S::Error>> {
     if let Some(state) = first_non_finite(y) {
         return Err(IntegratorError::NonFiniteState { t, state });
     }
-    match evaluate(sys, evaluations, t_stage, y, k) {
+    match evaluate_at(sys, evaluations, t_stage, y, k, trial) {
         Ok(()) => Ok(()),
         Err(RhsError::NonFinite(source)) => Err(IntegratorError::NonFinite { t, h, source }),
         Err(RhsError::Fatal(source)) => Err(IntegratorError::Fatal { t: t_stage, source }),
