@@ -141,8 +141,8 @@ impl Ellipsoid {
     }
 
     /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`],
-    /// off the special cases (beyond 2a/epsilon, spheres, the equatorial plane inside the
-    /// evolute) the sine and cosine of the latitude (`None` in those cases), and the distance
+    /// off the special cases (beyond 2a/epsilon, the centre of a sphere, the equatorial plane
+    /// inside the evolute) the sine and cosine of the latitude (`None` in those cases), and the distance
     /// from the axis `hypot(x, y)` (m). Without `ANGLES` the longitude, and the latitude
     /// where its sine and cosine are returned, are NaN instead (not formed).
     #[inline]
@@ -168,8 +168,14 @@ impl Ellipsoid {
             height = dist();
         } else if e4 == 0.0 {
             let dist = dist();
-            latitude = if dist == 0.0 { FRAC_PI_2 } else { z.atan2(p) };
             height = dist - self.a;
+            if dist > 0.0 && dist.is_finite() {
+                // On a sphere the normal is the position's direction.
+                lat_trig = Some((z / dist, p / dist));
+                latitude = if ANGLES { z.atan2(p) } else { f64::NAN };
+            } else {
+                latitude = if dist == 0.0 { FRAC_PI_2 } else { z.atan2(p) };
+            }
         } else {
             // Vermeille's p, q, r; S = r^3 s; T = r t; u, v, w, k as in his paper.
             let mut pp = (p / self.a).powi(2);
@@ -549,6 +555,13 @@ mod tests {
                 assert_eq!(g.height, r.x.hypot(r.y).hypot(r.z) - radius);
                 assert_eq!(g.longitude, r.y.atan2(r.x));
                 assert!((g.latitude - lat).abs() < 1e-15 * (1.0 + radius / (radius + h).abs()));
+                // The NED rotation from the position's direction: the angles' to round-off
+                // (measured 2.2e-16), and the same bits without forming the angles.
+                let (same, c) = s.ecef_to_geodetic_ned(&r);
+                assert_eq!(same, g);
+                let dc = (c - dcm_ned_from_ecef(g.latitude, g.longitude)).amax();
+                assert!(dc < 4e-16, "lat {lat_deg} h {h}: dC {dc:e}");
+                assert_eq!(s.ecef_to_height_ned(&r), (g.height, c));
             }
         }
         let g = s.ecef_to_geodetic(&Vector3::zeros());
