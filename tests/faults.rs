@@ -89,7 +89,7 @@ fn unknown_json_field_names_the_field_and_its_position() {
         error,
         format!(
             "{}:6:24: unknown field `rtoll`, expected one of `method`, `rtol`, `atol`, \
-             `h_init`, `h_min`, `h_max`, `step`, `max_steps`, `stage_models`",
+             `h_init`, `h_min`, `h_max`, `step`, `max_steps`, `stage_models`, `event_landing`",
             fixture("unknown_field.json").display()
         )
     );
