@@ -536,7 +536,7 @@ impl Evaluator {
     }
 
     /// The body's state variables, in declaration order.
-    pub fn state_variables(&self) -> impl Iterator<Item = &Variable> {
+    pub fn state_variables(&self) -> impl ExactSizeIterator<Item = &Variable> {
         self.schedule
             .state_variables
             .iter()

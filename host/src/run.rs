@@ -277,9 +277,12 @@ pub struct RunSummary {
 }
 
 fn states_of(ev: &Evaluator) -> indexmap::IndexMap<String, Vec<f64>> {
-    ev.state_variables()
-        .map(|v| (v.name.clone(), ev.store[v.slot..v.slot + v.size].to_vec()))
-        .collect()
+    let states = ev.state_variables();
+    let mut map = indexmap::IndexMap::with_capacity(states.len());
+    for v in states {
+        map.insert(v.name.clone(), ev.store[v.slot..v.slot + v.size].to_vec());
+    }
+    map
 }
 
 /// Provenance recorded in the summary: libraries with paths, versions and hashes, Earth
@@ -989,11 +992,13 @@ fn run_body(
         (Ok(()), Err(e)) => Some(e),
         (Ok(()), Ok(())) => None,
     };
-    let extrema = columns.names[1..]
-        .iter()
-        .zip(&progress.extrema.values)
-        .filter_map(|(n, e)| e.map(|e| (n.clone(), e)))
-        .collect();
+    let mut extrema = indexmap::IndexMap::with_capacity(progress.extrema.values.len());
+    extrema.extend(
+        columns.names[1..]
+            .iter()
+            .zip(&progress.extrema.values)
+            .filter_map(|(n, e)| e.map(|e| (n.clone(), e))),
+    );
     let report = BodyReport {
         body: name,
         status: if error.is_some() {
