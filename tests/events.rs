@@ -44,6 +44,10 @@ fn fly(model: &Value, rtol: f64, landing: &str, label: &str) -> Apogee {
     model["integrator"]["rtol"] = rtol.into();
     model["integrator"]["event_landing"] = landing.into();
     let summary = fly_model(&model, &format!("{label}-{landing}"), 0).summary();
+    assert_eq!(
+        summary["provenance"]["integrator"]["event_landing"],
+        landing
+    );
     let body = &summary["bodies"][0];
     let events = body["events"].as_array().unwrap();
     assert_eq!(events.len(), 1, "one event: {events:?}");

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use indexmap::IndexMap;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 
@@ -245,7 +245,7 @@ pub struct IntegratorConfig {
 }
 
 /// Where the state at a phase-ending crossing comes from.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum EventLanding {
     /// Integrate again from the start of the step that contains the crossing to its time

@@ -324,10 +324,7 @@ fn provenance_of(flight: &LoadedFlightModel, registry: &Registry) -> serde_json:
         "integrator": {
             "method": format!("{:?}", i.method).to_lowercase(), "rtol": i.rtol, "atol": i.atol,
             "h_init": i.h_init, "h_min": i.h_min, "h_max": i.h_max, "step": i.step,
-            "event_landing": match i.event_landing {
-                EventLanding::Step => "step",
-                EventLanding::DenseOutput => "dense_output",
-            },
+            "event_landing": i.event_landing,
         },
         "cpu": cpu_model(),
     })
