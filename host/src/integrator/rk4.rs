@@ -5,8 +5,8 @@
 //! the cubic Hermite interpolant of (t_prev, y_prev, f_prev) and (t, y, f), which is
 //! O(h^4) accurate like the step. k2, k3 and k4 are trial points
 //! ([`OdeSystem::rhs_trial`]: no step ends there), the end point a complete evaluation.
-//! Any failed evaluation ends the integration: a
-//! fixed-step method has nothing to retry with.
+//! Any failed evaluation ends the integration: a fixed-step method has nothing to retry
+//! with.
 //!
 //! The step grid is `t_base + k h`, with `t_base` the start time or the last time a
 //! step was clipped to `t_stop`, so that times do not drift by repeated addition.

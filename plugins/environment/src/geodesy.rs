@@ -142,8 +142,8 @@ impl Ellipsoid {
 
     /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`],
     /// off the special cases (beyond 2a/epsilon, the centre of a sphere, the equatorial plane
-    /// inside the evolute) the sine and cosine of the latitude (`None` in those cases), and the distance
-    /// from the axis `hypot(x, y)` (m). Without `ANGLES` the longitude, and the latitude
+    /// inside the evolute) the sine and cosine of the latitude (`None` in those cases), and
+    /// the distance from the axis `hypot(x, y)` (m). Without `ANGLES` the longitude, and the latitude
     /// where its sine and cosine are returned, are NaN instead (not formed).
     #[inline]
     fn geodetic_and_trig<const ANGLES: bool>(
