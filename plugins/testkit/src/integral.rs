@@ -7,7 +7,7 @@ use rts_plugin_api::{
 };
 use serde::Deserialize;
 
-use crate::shape::check_port_name;
+use crate::shape::{check_port_name, unit_one};
 
 const PARAMS: &[ParamDoc] = &[
     ParamDoc {
@@ -39,10 +39,6 @@ struct Params {
     input_name: String,
     #[serde(default = "unit_one")]
     unit: String,
-}
-
-fn unit_one() -> String {
-    "1".to_string()
 }
 
 fn rate() -> String {
