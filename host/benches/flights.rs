@@ -303,6 +303,7 @@ const BREAKDOWNS: &[(&str, &[(&str, &str)])] = &[
     (
         "flight-models/vsb30/vsb30.json",
         &[
+            ("stack", "rail"),
             ("stack", "s31_burn"),
             ("upper", "s30_burn"),
             ("payload", "climb"),

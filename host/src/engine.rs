@@ -18,7 +18,8 @@ pub struct Evaluator {
     pub body: Body,
     /// The store: every variable's current value.
     pub store: Vec<f64>,
-    inputs: Vec<Vec<f64>>,
+    /// The instances' input buffers, end to end ([`Schedule::input_at`]).
+    inputs: Vec<f64>,
     /// Index of the current phase.
     pub phase: usize,
     /// Number of evaluations so far (reused ones, see [`Evaluator::evaluate_cached`], not
@@ -73,6 +74,10 @@ impl StateBlock {
 pub struct Schedule {
     passes: Vec<PhasePasses>,
     slots: SlotKinds,
+    /// Per instance: where its input buffer starts in [`Evaluator`]'s input arena.
+    input_at: Vec<u32>,
+    /// The arena's length: the instances' input lengths summed.
+    inputs_len: usize,
     /// The indices in the body's variables of its states (those an event records).
     state_variables: Vec<usize>,
 }
@@ -81,10 +86,39 @@ impl Schedule {
     /// The schedule of `body` as wired (its plan must not change afterwards).
     pub fn of(body: &Body) -> Self {
         let slots = SlotKinds::of(body);
+        let mut input_at = Vec::with_capacity(body.layouts.len());
+        let mut inputs_len = 0;
+        for (l, instance) in body.layouts.iter().zip(&body.instances) {
+            // The call loop passes bare pointers to buffers of the layout's lengths.
+            assert_eq!(
+                instance.buffer_lengths(),
+                [l.n_inputs, l.n_states, l.n_outputs],
+                "instance `{}`: layout and declaration disagree on its buffer lengths",
+                l.name
+            );
+            assert_eq!(
+                l.output_slot,
+                l.state_slot + l.n_states,
+                "instance `{}`",
+                l.name
+            );
+            assert!(
+                l.output_slot + l.n_outputs <= body.store_len,
+                "instance `{}`",
+                l.name
+            );
+            assert!(
+                l.y_offset + l.n_states <= body.n_states,
+                "instance `{}`",
+                l.name
+            );
+            input_at.push(u32_of(inputs_len));
+            inputs_len += l.n_inputs;
+        }
         let passes = body
             .phases
             .iter()
-            .map(|plan| PhasePasses::of(body, plan, &slots))
+            .map(|plan| PhasePasses::of(body, plan, &slots, &input_at))
             .collect();
         let state_variables = (0..body.variables.len())
             .filter(|&k| matches!(body.variables[k].producer, Producer::State(_)))
@@ -92,6 +126,8 @@ impl Schedule {
         Schedule {
             passes,
             slots,
+            input_at,
+            inputs_len,
             state_variables,
         }
     }
@@ -119,9 +155,10 @@ impl Schedule {
             .map(|(&n, _)| n)
             .collect();
         let checked = called_instances(&nodes);
+        let ops = passes.ops(body, plan, &nodes, None, &self.input_at);
         passes.cones.push(Cone {
             slots: slots.to_vec(),
-            nodes,
+            ops,
             checked: Checked::of(body, checked),
         });
         ConeId {
@@ -155,14 +192,55 @@ struct PhasePasses {
     /// them; the other passes read their outputs from the store.
     constants: Vec<Node>,
     checked_constants: Checked,
+    /// Every instance's input gather list ([`PhasePlan::gather`]), end to end.
+    gather: Vec<u32>,
+    /// Per instance: where its list starts in `gather`.
+    gather_at: Vec<u32>,
+    ops_all: Vec<Op>,
+    ops_derivatives: Vec<Op>,
+    /// `derivatives` with the stages of `trial_stages`.
+    ops_trial: Vec<Op>,
+    ops_rest: Vec<Op>,
+    ops_constants: Vec<Op>,
 }
 
 /// The nodes that compute a set of store values (what they read, directly or not), in call
 /// order, and the instances among them.
 struct Cone {
     slots: Vec<usize>,
-    nodes: Vec<Node>,
+    ops: Vec<Op>,
     checked: Checked,
+}
+
+/// A node of a pass as the call loop runs it: an accumulator, or a call resolved to the
+/// offsets it touches. Every offset is checked against the store, the state vector and the
+/// arenas when the op is made ([`PhasePasses::ops`]), so the loop indexes without checks.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    /// Sum accumulator `0`.
+    Sum(usize),
+    /// Call an instance.
+    Call(CallOp),
+}
+
+/// One `derivatives` call and its input gather.
+#[derive(Clone, Copy, Debug)]
+struct CallOp {
+    instance: u32,
+    /// The stage passed to the model ([`TRIAL_CALL`] set where the pass tells it so).
+    stage: u32,
+    /// Its stage in the phase's order (`initialise` comes before stage 0).
+    node_stage: u32,
+    /// Where its store indices start in [`PhasePasses::gather`].
+    gather_at: u32,
+    /// Where its input buffer starts in the evaluator's input arena.
+    input_at: u32,
+    n_inputs: u32,
+    /// Store index of its first state; its outputs follow its states.
+    state_slot: u32,
+    n_states: u32,
+    /// Offset of its states in the state vector.
+    y_offset: u32,
 }
 
 /// The instances a pass checks for finiteness, and the store and derivative ranges of their
@@ -284,7 +362,7 @@ pub struct ConeId {
 }
 
 impl PhasePasses {
-    fn of(body: &Body, plan: &PhasePlan, slots: &SlotKinds) -> Self {
+    fn of(body: &Body, plan: &PhasePlan, slots: &SlotKinds, input_at: &[u32]) -> Self {
         let constant = constant_models(body, plan, slots);
         let is_constant = |n: &Node| matches!(*n, Node::Call(i, _) if constant[i]);
         let pick = |needed: bool| -> Vec<Node> {
@@ -299,7 +377,18 @@ impl PhasePasses {
         let rest = pick(false);
         let checked_rest = called_instances(&rest);
         let derivatives = pick(true);
-        PhasePasses {
+        let mut gather = Vec::new();
+        let mut gather_at = Vec::with_capacity(plan.gather.len());
+        for (list, l) in plan.gather.iter().zip(&body.layouts) {
+            assert!(
+                list.iter().all(|&slot| (slot as usize) < body.store_len),
+                "instance `{}`: gather list beyond the store",
+                l.name
+            );
+            gather_at.push(u32_of(gather.len()));
+            gather.extend_from_slice(list);
+        }
+        let mut passes = PhasePasses {
             all: plan.order.clone(),
             trial_stages: trial_stages(body, plan, &derivatives),
             derivatives,
@@ -316,16 +405,72 @@ impl PhasePasses {
                 body,
                 (0..constant.len()).filter(|&i| constant[i]).collect(),
             ),
-        }
+            gather,
+            gather_at,
+            ops_all: Vec::new(),
+            ops_derivatives: Vec::new(),
+            ops_trial: Vec::new(),
+            ops_rest: Vec::new(),
+            ops_constants: Vec::new(),
+        };
+        passes.ops_all = passes.ops(body, plan, &passes.all, None, input_at);
+        passes.ops_derivatives = passes.ops(body, plan, &passes.derivatives, None, input_at);
+        passes.ops_trial = passes.ops(
+            body,
+            plan,
+            &passes.derivatives,
+            Some(&passes.trial_stages),
+            input_at,
+        );
+        passes.ops_rest = passes.ops(body, plan, &passes.rest, None, input_at);
+        passes.ops_constants = passes.ops(body, plan, &passes.constants, None, input_at);
+        passes
     }
 
-    fn nodes(&self, pass: Pass) -> &[Node] {
+    /// The ops of `nodes`, with the stages `stages` passed to the models where given (one per
+    /// node) and each call's own stage otherwise.
+    fn ops(
+        &self,
+        body: &Body,
+        plan: &PhasePlan,
+        nodes: &[Node],
+        stages: Option<&[u32]>,
+        input_at: &[u32],
+    ) -> Vec<Op> {
+        nodes
+            .iter()
+            .enumerate()
+            .map(|(k, node)| match *node {
+                Node::Sum(a) => Op::Sum(a),
+                Node::Call(i, stage) => {
+                    let l = &body.layouts[i];
+                    // The call loop reads `n_inputs` indices of the list (empty for
+                    // instances the phase disables, which no pass calls).
+                    assert_eq!(plan.gather[i].len(), l.n_inputs, "instance `{}`", l.name);
+                    Op::Call(CallOp {
+                        instance: u32_of(i),
+                        stage: stages.map_or(stage, |s| s[k]),
+                        node_stage: stage,
+                        gather_at: self.gather_at[i],
+                        input_at: input_at[i],
+                        n_inputs: u32_of(l.n_inputs),
+                        state_slot: u32_of(l.state_slot),
+                        n_states: u32_of(l.n_states),
+                        y_offset: u32_of(l.y_offset),
+                    })
+                }
+            })
+            .collect()
+    }
+
+    fn ops_of(&self, pass: Pass) -> &[Op] {
         match pass {
-            Pass::All | Pass::Initialise => &self.all,
-            Pass::Derivatives | Pass::Trial => &self.derivatives,
-            Pass::Rest => &self.rest,
-            Pass::Cone(k) => &self.cones[k].nodes,
-            Pass::Constants => &self.constants,
+            Pass::All | Pass::Initialise => &self.ops_all,
+            Pass::Derivatives => &self.ops_derivatives,
+            Pass::Trial => &self.ops_trial,
+            Pass::Rest => &self.ops_rest,
+            Pass::Cone(k) => &self.cones[k].ops,
+            Pass::Constants => &self.ops_constants,
         }
     }
 
@@ -343,10 +488,10 @@ impl PhasePasses {
 impl Evaluator {
     /// Prepare `body` for evaluation (with the schedule built at its preparation, if any).
     pub fn new(mut body: Body) -> Self {
-        let inputs = body.layouts.iter().map(|l| vec![0.0; l.n_inputs]).collect();
         let n = body.layouts.len();
         let n_states = body.n_states;
         let schedule = body.schedule.take().unwrap_or_else(|| Schedule::of(&body));
+        let inputs = vec![0.0; schedule.inputs_len];
         let state_blocks = body
             .layouts
             .iter()
@@ -641,9 +786,11 @@ impl Evaluator {
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
         let passes = &self.schedule.passes[self.phase];
-        for (k, &node) in passes.nodes(pass).iter().enumerate() {
-            match node {
-                Node::Sum(a) => {
+        assert_eq!(self.store.len(), self.body.store_len);
+        assert_eq!(dydt.len(), self.body.n_states);
+        for op in passes.ops_of(pass) {
+            let c = match *op {
+                Op::Sum(a) => {
                     let acc = &self.body.accumulators[a];
                     for e in 0..acc.size {
                         let mut s = 0.0;
@@ -652,52 +799,55 @@ impl Evaluator {
                         }
                         self.store[acc.slot + e] = s;
                     }
+                    continue;
                 }
-                Node::Call(i, stage) => {
-                    let l = &self.body.layouts[i];
-                    let buf = &mut self.inputs[i];
-                    gather(buf, &self.store, &plan.gather[i]);
-                    let block = l.state_slot..l.output_slot + l.n_outputs;
-                    let deriv = l.y_offset..l.y_offset + l.n_states;
-                    let model_error = |call, error| RunError::Model {
-                        body: self.body.name.clone(),
-                        instance: l.name.clone(),
-                        call,
-                        time: t,
-                        error,
-                    };
-                    if stage == 0 && initialise && !self.initialised[i] {
-                        self.initialised[i] = true;
-                        let (states, outputs) = self.store[block.clone()].split_at_mut(l.n_states);
-                        self.body.instances[i]
-                            .initialise(Buffers {
-                                time: t,
-                                stage,
-                                inputs: buf,
-                                states,
-                                outputs,
-                                derivatives: &mut dydt[deriv.clone()],
-                            })
-                            .map_err(|e| model_error("initialise", e))?;
-                    }
-                    let (states, outputs) = self.store[block].split_at_mut(l.n_states);
-                    let stage = if pass == Pass::Trial {
-                        passes.trial_stages[k]
-                    } else {
-                        stage
-                    };
-                    self.body.instances[i]
-                        .derivatives(Buffers {
-                            time: t,
-                            stage,
-                            inputs: buf,
-                            states,
-                            outputs,
-                            derivatives: &mut dydt[deriv],
-                        })
-                        .map_err(|e| model_error("derivatives", e))?;
-                }
+                Op::Call(c) => c,
+            };
+            let i = c.instance as usize;
+            let n_inputs = c.n_inputs as usize;
+            let buf = &mut self.inputs[c.input_at as usize..][..n_inputs];
+            let from = &passes.gather[c.gather_at as usize..][..n_inputs];
+            let store: &[f64] = &self.store;
+            // SAFETY: every index of `gather` is below the store's length (checked when the
+            // schedule was built, against `body.store_len`, the store's length asserted above).
+            for (dst, &src) in buf.iter_mut().zip(from) {
+                *dst = unsafe { *store.get_unchecked(src as usize) };
             }
+            if c.node_stage == 0 && initialise && !self.initialised[i] {
+                self.initialised[i] = true;
+                let l = &self.body.layouts[i];
+                let (states, outputs) =
+                    self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
+                self.body.instances[i]
+                    .initialise(Buffers {
+                        time: t,
+                        stage: 0,
+                        inputs: buf,
+                        states,
+                        outputs,
+                        derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
+                    })
+                    .map_err(|e| model_error(&self.body, i, "initialise", t, e))?;
+            }
+            let store = self.store.as_mut_ptr();
+            // SAFETY: the instance's states and outputs, `n_states + n_outputs` values from
+            // `state_slot`, lie in the store, and its derivatives, `n_states` from
+            // `y_offset`, in `dydt` (both checked against the body's lengths when the
+            // schedule was built; the lengths asserted above); they are the instance's
+            // buffer lengths (checked then too), other instances' blocks are disjoint from
+            // them, and the input buffer is in another allocation.
+            let r = unsafe {
+                let states = store.add(c.state_slot as usize);
+                self.body.instances[i].derivatives_raw(
+                    t,
+                    c.stage,
+                    buf.as_ptr(),
+                    states,
+                    states.add(c.n_states as usize),
+                    dydt.as_mut_ptr().add(c.y_offset as usize),
+                )
+            };
+            r.map_err(|e| model_error(&self.body, i, "derivatives", t, e))?;
         }
         self.check_finite(t, dydt, pass)?;
         if pass == Pass::Rest {
@@ -859,7 +1009,7 @@ impl Evaluator {
             if !plan.enabled[i] || !select(&l.decl) {
                 continue;
             }
-            let buf = &mut self.inputs[i];
+            let buf = &mut self.inputs[self.schedule.input_at[i] as usize..][..l.n_inputs];
             gather(buf, &self.store, &plan.gather[i]);
             let (states, outputs) =
                 self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
@@ -897,6 +1047,28 @@ fn gather(buf: &mut [f64], store: &[f64], from: &[u32]) {
     for (dst, &src) in buf.iter_mut().zip(from) {
         *dst = store[src as usize];
     }
+}
+
+/// The error of `call` of instance `instance` of `body` at `time` (s).
+fn model_error(
+    body: &Body,
+    instance: usize,
+    call: &'static str,
+    time: f64,
+    error: rts_plugin_api::ModelError,
+) -> RunError {
+    RunError::Model {
+        body: body.name.clone(),
+        instance: body.layouts[instance].name.clone(),
+        call,
+        time,
+        error,
+    }
+}
+
+/// `n` as a `u32` offset of the schedule (stores, state vectors and arenas are far smaller).
+fn u32_of(n: usize) -> u32 {
+    u32::try_from(n).expect("a store, state vector or arena beyond 2^32 values")
 }
 
 /// Whether every value is finite: a branch-free scan of the exponent bits (a value is

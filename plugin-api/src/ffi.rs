@@ -11,6 +11,7 @@
 #![allow(non_local_definitions)]
 
 use std::ffi::{c_char, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -237,9 +238,12 @@ impl RootModule for PluginRootRef {
 /// generates.
 #[doc(hidden)]
 pub fn __info(library: &Library, unwinding: bool) -> RString {
-    let info = LibraryInfo::of(library, unwinding);
-    serde_json::to_string(&info)
-        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    crate::panic_hook::install_for_library();
+    let info = catch_unwind(AssertUnwindSafe(|| {
+        serde_json::to_string(&LibraryInfo::of(library, unwinding))
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }));
+    info.unwrap_or_else(|_| "{\"error\": \"panicked while describing the library\"}".into())
         .into()
 }
 
@@ -247,7 +251,14 @@ pub fn __info(library: &Library, unwinding: bool) -> RString {
 /// generates. Never panics: a panic in the model's constructor becomes an error.
 #[doc(hidden)]
 pub fn __create(library: &Library, req: &CreateRequest<'_>) -> RResult<FfiCreated, FfiError> {
-    create_plugin_model(library, req)
+    crate::panic_hook::install_for_library();
+    catch_unwind(AssertUnwindSafe(|| create_plugin_model(library, req)))
+        .unwrap_or_else(|_| {
+            Err(ModelError::new(
+                ErrorKind::Panicked,
+                "panicked while creating the instance",
+            ))
+        })
         .map_err(FfiError::from)
         .into()
 }
@@ -615,6 +626,24 @@ impl Instance for DynInstance {
                 b.derivatives.as_mut_ptr(),
             )
         })
+    }
+    unsafe fn derivatives_raw(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> Result<(), ModelError> {
+        // SAFETY: the caller's contract (the trait method's), which is the FFI method's.
+        to_result(unsafe {
+            self.model
+                .derivatives(time, stage, inputs, states, outputs, derivatives)
+        })
+    }
+    fn buffer_lengths(&self) -> [usize; 3] {
+        self.lengths
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         to_result(self.model.discrete_update(FfiIo::from_buffers(b)))

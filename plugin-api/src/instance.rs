@@ -17,6 +17,27 @@ pub trait Instance: Send {
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError>;
     /// See [`Model::derivatives`].
     fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError>;
+    /// [`Instance::derivatives`] on bare buffers of the declared lengths, without the
+    /// per-call length check: the host's hot call, for a caller that has checked its buffers
+    /// against [`Instance::buffer_lengths`] once.
+    ///
+    /// # Safety
+    ///
+    /// Each pointer addresses a buffer of at least its declared length (inputs, states,
+    /// outputs, and the states' length for the derivatives), valid for the call; the
+    /// writable ones do not overlap each other or the inputs.
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn derivatives_raw(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> Result<(), ModelError>;
+    /// The declared lengths `[inputs, states, outputs]` of its buffers.
+    fn buffer_lengths(&self) -> [usize; 3];
     /// See [`Model::discrete_update`].
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError>;
     /// See [`Model::step_accepted`].
@@ -301,6 +322,31 @@ impl Instance for StaticInstance {
         // writable ones are distinct `&mut` slices, so disjoint from each other and the
         // inputs.
         unsafe { self.call_derivatives(b) }
+    }
+    unsafe fn derivatives_raw(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> Result<(), ModelError> {
+        // SAFETY: the caller's contract (the trait method's).
+        unsafe {
+            self.guarded.derivatives_raw(
+                time,
+                stage,
+                inputs,
+                states,
+                outputs,
+                derivatives,
+                self.lengths,
+            )
+        }
+    }
+    fn buffer_lengths(&self) -> [usize; 3] {
+        self.lengths
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.discrete_update(b)

@@ -109,7 +109,7 @@ impl KinematicOutputs {
                     "CM position, ECI (ECEF = R3(theta0 + Omega t) ECI; = ECEF at t = 0 \
                      without a launch epoch), m",
                 )
-                .output(),
+                .diagnostic_output(),
             velocity_eci: d
                 .port(
                     "velocity_eci",
@@ -118,7 +118,7 @@ impl KinematicOutputs {
                     "eci",
                     "inertial velocity (d/dt of the ECI position), ECI components, m/s",
                 )
-                .output(),
+                .diagnostic_output(),
             rate_rel_earth_body: d
                 .port(
                     "rate_rel_earth_body",
@@ -164,20 +164,23 @@ impl KinematicOutputs {
         c_be: &Matrix3<f64>,
         c_be_row_major: &[f64; 9],
     ) {
-        let t = io.scalar(earth.time);
         let omega_earth = io.scalar(earth.rotation_rate);
-        let theta0 = io.scalar(earth.rotation_angle);
         let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
-        let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
-        let r_eci = c_ie * r;
-        let v_eci = c_ie * (v + earth_rate.cross(r));
+        if !io.trial() {
+            // The ECI position and velocity (diagnostic) are not needed at a trial call.
+            let t = io.scalar(earth.time);
+            let theta0 = io.scalar(earth.rotation_angle);
+            let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
+            let r_eci = c_ie * r;
+            let v_eci = c_ie * (v + earth_rate.cross(r));
+            io.set(self.position_eci, r_eci.as_slice());
+            io.set(self.velocity_eci, v_eci.as_slice());
+        }
         let v_body = c_be * v;
         let w_inertial = c_be * earth_rate;
         io.set(self.position_ecef, r.as_slice());
         io.set(self.velocity_rel_ecef, v.as_slice());
         io.set(self.dcm_body_from_ecef, c_be_row_major);
-        io.set(self.position_eci, r_eci.as_slice());
-        io.set(self.velocity_eci, v_eci.as_slice());
         io.set(self.rate_rel_earth_body, &[0.0; 3]);
         io.set(self.velocity_rel_body, v_body.as_slice());
         io.set(self.rate_inertial_body, w_inertial.as_slice());

@@ -191,7 +191,7 @@ impl SixDofEuler231 {
                 "CM position, ECI (C_EI = R3(theta0 + Omega t): = ECEF at t = 0 without a \
                  launch epoch), m",
             )
-            .output();
+            .diagnostic_output();
         let velocity_eci = d
             .port(
                 "velocity_eci",
@@ -200,7 +200,7 @@ impl SixDofEuler231 {
                 "eci",
                 "inertial velocity (d/dt of the ECI position), ECI components, m/s",
             )
-            .output();
+            .diagnostic_output();
         let rate_rel_earth_body = declare_rate_rel_earth_body(d);
 
         let inputs = FlightInputs::declare(d);
@@ -259,21 +259,24 @@ impl SixDofEuler231 {
     /// Stage 0: the kinematic outputs of the states, time and the Earth rate.
     fn kinematics(&self, io: &mut Io<'_>) {
         let s = self.state_of(io);
-        let t = io.scalar(self.earth.time);
         let omega_earth = io.scalar(self.earth.rotation_rate);
-        let theta0 = io.scalar(self.earth.rotation_angle);
         let trig = self.trig_of(&s);
         let c_be = trig.dcm_body_from_ecef();
         let r = trig.position_ecef(s.radius);
         let v_rel = c_be.transpose() * s.v_rel_body;
         let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
-        let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
-        let r_eci = c_ie * r;
-        let v_eci = c_ie * (v_rel + earth_rate.cross(&r));
+        if !io.trial() {
+            // The ECI position and velocity (diagnostic) are not needed at a trial call.
+            let t = io.scalar(self.earth.time);
+            let theta0 = io.scalar(self.earth.rotation_angle);
+            let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
+            let r_eci = c_ie * r;
+            let v_eci = c_ie * (v_rel + earth_rate.cross(&r));
+            io.set(self.position_eci, r_eci.as_slice());
+            io.set(self.velocity_eci, v_eci.as_slice());
+        }
         let w_rel = s.omega_body - c_be * earth_rate;
         self.ecef.write(io, &r, &v_rel, &c_be);
-        io.set(self.position_eci, r_eci.as_slice());
-        io.set(self.velocity_eci, v_eci.as_slice());
         io.set(self.rate_rel_earth_body, w_rel.as_slice());
     }
 
