@@ -108,7 +108,7 @@ mod tests {
     fn summary(final_time: f64, max: f64) -> RunSummary {
         let mut extrema = indexmap::IndexMap::new();
         extrema.insert(
-            "out.altitude_m".to_string(),
+            "out.altitude_m".into(),
             Extremum {
                 min: 0.0,
                 t_min: 0.0,

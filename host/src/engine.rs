@@ -3,6 +3,7 @@
 //! it does not allocate.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
 
@@ -78,8 +79,9 @@ pub struct Schedule {
     input_at: Vec<u32>,
     /// The arena's length: the instances' input lengths summed.
     inputs_len: usize,
-    /// The indices in the body's variables of its states (those an event records).
-    state_variables: Vec<usize>,
+    /// The indices in the body's variables of its states (those an event records), with
+    /// their names (shared by every record).
+    state_variables: Vec<(Arc<str>, usize)>,
 }
 
 impl Schedule {
@@ -122,6 +124,7 @@ impl Schedule {
             .collect();
         let state_variables = (0..body.variables.len())
             .filter(|&k| matches!(body.variables[k].producer, Producer::State(_)))
+            .map(|k| (Arc::from(body.variables[k].name.as_str()), k))
             .collect();
         Schedule {
             passes,
@@ -680,12 +683,12 @@ impl Evaluator {
         names
     }
 
-    /// The body's state variables, in declaration order.
-    pub fn state_variables(&self) -> impl ExactSizeIterator<Item = &Variable> {
+    /// The body's state variables, in declaration order, with their names.
+    pub fn state_variables(&self) -> impl ExactSizeIterator<Item = (&Arc<str>, &Variable)> {
         self.schedule
             .state_variables
             .iter()
-            .map(|&k| &self.body.variables[k])
+            .map(|(name, k)| (name, &self.body.variables[*k]))
     }
 
     /// The nodes an integrator stage runs in the current phase ([`Evaluator::evaluate_derivatives`]):

@@ -14,8 +14,9 @@ use crate::wiring::{Body, SLOT_TIME};
 pub struct Columns {
     /// Header of each column (time first).
     pub headers: Vec<String>,
-    /// Qualified name of each column (`motion.position_ecef[0]`).
-    pub names: Vec<String>,
+    /// Qualified name of each column (`motion.position_ecef[0]`), shared with the reports'
+    /// extrema.
+    pub names: Vec<std::sync::Arc<str>>,
     /// Store index of each column.
     pub slots: Vec<usize>,
 }
@@ -74,7 +75,7 @@ pub fn select_columns(
             ColumnNames::Qualified => "sim.time [s]".to_string(),
             ColumnNames::Port => "time".to_string(),
         }],
-        names: vec!["sim.time".to_string()],
+        names: vec!["sim.time".into()],
         slots: vec![SLOT_TIME],
     };
     for k in chosen {
@@ -99,7 +100,7 @@ pub fn select_columns(
                 });
             }
             cols.headers.push(header);
-            cols.names.push(format!("{}{suffix}", v.name));
+            cols.names.push(format!("{}{suffix}", v.name).into());
             cols.slots.push(v.slot + e);
         }
     }

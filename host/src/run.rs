@@ -212,7 +212,7 @@ pub struct EventRecord {
     /// Simulation time, s.
     pub time: f64,
     /// States at the event: name -> values.
-    pub states: indexmap::IndexMap<String, Vec<f64>>,
+    pub states: indexmap::IndexMap<Arc<str>, Vec<f64>>,
     /// The whole store at the event, before the models' event handlers (what a body that
     /// separates at this event copies from).
     #[serde(skip)]
@@ -235,9 +235,9 @@ pub struct BodyReport {
     /// Final time, s.
     pub final_time: f64,
     /// States at the final time.
-    pub final_states: indexmap::IndexMap<String, Vec<f64>>,
+    pub final_states: indexmap::IndexMap<Arc<str>, Vec<f64>>,
     /// Extrema of every output column.
-    pub extrema: indexmap::IndexMap<String, Extremum>,
+    pub extrema: indexmap::IndexMap<Arc<str>, Extremum>,
     /// Integrator work.
     pub stats: Stats,
     /// Model-graph evaluations, including output and event-location evaluations.
@@ -276,11 +276,11 @@ pub struct RunSummary {
     pub bodies: Vec<BodyReport>,
 }
 
-fn states_of(ev: &Evaluator) -> indexmap::IndexMap<String, Vec<f64>> {
+fn states_of(ev: &Evaluator) -> indexmap::IndexMap<Arc<str>, Vec<f64>> {
     let states = ev.state_variables();
     let mut map = indexmap::IndexMap::with_capacity(states.len());
-    for v in states {
-        map.insert(v.name.clone(), ev.store[v.slot..v.slot + v.size].to_vec());
+    for (name, v) in states {
+        map.insert(name.clone(), ev.store[v.slot..v.slot + v.size].to_vec());
     }
     map
 }
@@ -750,23 +750,6 @@ fn holds_at_entry(direction: CrossingDirection, g: f64) -> bool {
     }
 }
 
-fn describe(until: &EndCondition) -> String {
-    let list =
-        |members: &[EndCondition]| members.iter().map(describe).collect::<Vec<_>>().join(", ");
-    match until {
-        EndCondition::Time(t) => format!("time {t}"),
-        EndCondition::Crossing {
-            name,
-            value,
-            direction,
-            ..
-        } => format!("{name} crosses {value} {direction:?}").to_lowercase(),
-        EndCondition::Any(members) => format!("any({})", list(members)),
-        EndCondition::All(members) => format!("all({})", list(members)),
-        EndCondition::After { name, delay, .. } => format!("after {name} + {delay} s"),
-    }
-}
-
 /// The members of `until` that are not `any`/`all`, in JSON order (the order of
 /// [`Ending::leaves`]), into `out`.
 fn leaf_conditions<'a>(until: &'a EndCondition, out: &mut Vec<&'a EndCondition>) {
@@ -917,25 +900,25 @@ impl Ending {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The event record's text: the condition, and for a combination the members that fired.
-    fn condition(&self, until: &EndCondition) -> String {
+    /// The event record's text: the condition (`text`, its description), and for a
+    /// combination the members that fired.
+    fn condition(&self, until: &EndCondition, text: &str) -> String {
         let mut members = Vec::new();
         leaf_conditions(until, &mut members);
         match until {
             EndCondition::Any(_) | EndCondition::All(_) => format!(
-                "{} (fired: {})",
-                describe(until),
+                "{text} (fired: {})",
                 self.order
                     .iter()
                     .map(|&i| format!(
                         "{} at {} s",
-                        describe(members[i]),
+                        members[i].describe(),
                         self.fired[i].unwrap_or(f64::NAN)
                     ))
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
-            _ => describe(until),
+            _ => text.to_string(),
         }
     }
 }
@@ -1287,11 +1270,12 @@ fn fly(
         spare_stepper = Some(stepper);
         clock.run_due(ev, *t, y, dydt)?;
         progress.row(&ev.store)?;
-        let event_name = format!("phase:{phase_name}");
+        let plan = &ev.body.phases[k];
+        let event_name = plan.event_name.clone();
         events.push(EventRecord {
             name: event_name.clone(),
             phase: phase_name.clone(),
-            condition: ending.condition(&until),
+            condition: ending.condition(&until, &plan.until_text),
             time: *t,
             states: states_of(ev),
             store: ev.store.clone(),

@@ -201,6 +201,34 @@ pub enum EndCondition {
     },
 }
 
+impl EndCondition {
+    /// The condition as the event records show it (`time 30`, `out.altitude_m crosses 1000 down`).
+    pub fn describe(&self) -> String {
+        let list = |members: &[EndCondition]| {
+            members
+                .iter()
+                .map(EndCondition::describe)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match self {
+            EndCondition::Time(t) => format!("time {t}"),
+            EndCondition::Crossing {
+                name,
+                value,
+                direction,
+                ..
+            } => format!(
+                "{name} crosses {value} {}",
+                format!("{direction:?}").to_lowercase()
+            ),
+            EndCondition::Any(members) => format!("any({})", list(members)),
+            EndCondition::All(members) => format!("all({})", list(members)),
+            EndCondition::After { name, delay, .. } => format!("after {name} + {delay} s"),
+        }
+    }
+}
+
 /// The resolved plan of one phase.
 #[derive(Debug, Clone)]
 pub struct PhasePlan {
@@ -231,6 +259,10 @@ pub struct PhasePlan {
     pub sums: Vec<Vec<usize>>,
     /// What ends it.
     pub until: EndCondition,
+    /// `until` as its event record shows it ([`EndCondition::describe`]).
+    pub until_text: String,
+    /// The name of the event that ends it: `phase:<name>`.
+    pub event_name: String,
     /// Largest step override, s.
     pub h_max: Option<f64>,
 }
@@ -850,7 +882,9 @@ impl Ctx<'_> {
                     .collect()
             })
             .collect();
-        let until = self.end_condition(&phase.until, phase, earlier, &enabled, &mut problems);
+        let until = self
+            .end_condition(&phase.until, phase, earlier, &enabled, &mut problems)
+            .unwrap_or(EndCondition::Time(f64::INFINITY));
         if !problems.is_empty() {
             return Err(problems);
         }
@@ -865,7 +899,9 @@ impl Ctx<'_> {
             fold_constants: true,
             trial_calls: true,
             sums,
-            until: until.unwrap_or(EndCondition::Time(f64::INFINITY)),
+            until_text: until.describe(),
+            until,
+            event_name: format!("phase:{}", phase.name),
             h_max: phase.h_max,
         })
     }
@@ -1251,4 +1287,43 @@ fn cycles(
         reported.insert(start);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EndCondition;
+    use crate::config::CrossingDirection;
+
+    /// The event records' text of each condition; a variable name keeps its case (the
+    /// description once lowercased it whole).
+    #[test]
+    fn end_conditions_are_described_with_the_variable_names_as_written() {
+        let crossing = |name: &str, value, direction| EndCondition::Crossing {
+            name: name.to_string(),
+            slot: 0,
+            value,
+            direction,
+        };
+        let cases = [
+            (EndCondition::Time(30.0), "time 30"),
+            (
+                crossing("out.Altitude_m", 1000.0, CrossingDirection::Down),
+                "out.Altitude_m crosses 1000 down",
+            ),
+            (
+                EndCondition::Any(vec![
+                    crossing("motion.V_x", 0.5, CrossingDirection::Either),
+                    EndCondition::After {
+                        name: "phase:boost".to_string(),
+                        phase: Some(0),
+                        delay: 2.5,
+                    },
+                ]),
+                "any(motion.V_x crosses 0.5 either, after phase:boost + 2.5 s)",
+            ),
+        ];
+        for (condition, text) in cases {
+            assert_eq!(condition.describe(), text);
+        }
+    }
 }

@@ -280,7 +280,7 @@ impl Campaign {
             let maxima: Vec<String> = cols.names[1..]
                 .iter()
                 .filter(|c| mentions_summary_quantity(c))
-                .cloned()
+                .map(|c| c.to_string())
                 .collect();
             bodies.push(BodyLayout {
                 name: body.name.clone(),
@@ -329,12 +329,12 @@ impl Campaign {
                             "{here}: `index` and `at` go with `state`, not `variable`"
                         )));
                     }
-                    if !cols.names[1..].contains(v) {
+                    if !cols.names[1..].iter().any(|c| **c == **v) {
                         return Err(err(format!(
                             "{here}.variable: `{v}` is not an output column of body `{}` \
                              (output.variables){}",
                             body.name,
-                            did_you_mean(v, cols.names[1..].iter().map(String::as_str))
+                            did_you_mean(v, cols.names[1..].iter().map(|c| &**c))
                         )));
                     }
                     let stat = s.stat.ok_or_else(|| {
@@ -563,7 +563,7 @@ impl Campaign {
                 cells.push(num(r.events.iter().find(|x| &x.name == e).map(|x| x.time)));
             }
             for c in &b.maxima {
-                cells.push(num(r.extrema.get(c).map(|x| x.max)));
+                cells.push(num(r.extrema.get(c.as_str()).map(|x| x.max)));
             }
             match self.impact(&b.impact, r) {
                 Some((u, v)) => {
@@ -574,7 +574,10 @@ impl Campaign {
                 None => cells.extend([String::new(), String::new()]),
             }
             if let Some((p, v)) = &b.orbit {
-                match (vec3(r.final_states.get(p)), vec3(r.final_states.get(v))) {
+                match (
+                    vec3(r.final_states.get(p.as_str())),
+                    vec3(r.final_states.get(v.as_str())),
+                ) {
                     (Some(p), Some(v)) => {
                         let (a, e, i) = super::geo::orbital_elements(p, v, self.earth.gm);
                         cells.push(fmt_f64(a));
@@ -586,19 +589,21 @@ impl Campaign {
             }
             for c in &b.custom {
                 let x = match c {
-                    Custom::Extremum(col, stat) => r.extrema.get(col).map(|e| match stat {
-                        Stat::Max => e.max,
-                        Stat::Min => e.min,
-                        Stat::TMax => e.t_max,
-                        Stat::TMin => e.t_min,
-                    }),
+                    Custom::Extremum(col, stat) => {
+                        r.extrema.get(col.as_str()).map(|e| match stat {
+                            Stat::Max => e.max,
+                            Stat::Min => e.min,
+                            Stat::TMax => e.t_max,
+                            Stat::TMin => e.t_min,
+                        })
+                    }
                     Custom::State { name, index, at } => {
                         let states = match at {
                             None => Some(&r.final_states),
                             Some(e) => r.events.iter().find(|x| &x.name == e).map(|x| &x.states),
                         };
                         states
-                            .and_then(|s| s.get(name))
+                            .and_then(|s| s.get(name.as_str()))
                             .and_then(|v| v.get(*index).copied())
                     }
                     Custom::Event(e) => r.events.iter().find(|x| &x.name == e).map(|x| x.time),
@@ -615,8 +620,8 @@ impl Campaign {
         let e = &self.earth;
         match impact {
             Impact::None => None,
-            Impact::Flat(p) => vec3(r.final_states.get(p)).map(|p| (p[0], -p[1])),
-            Impact::Eci(p) => vec3(r.final_states.get(p)).map(|p| {
+            Impact::Flat(p) => vec3(r.final_states.get(p.as_str())).map(|p| (p[0], -p[1])),
+            Impact::Eci(p) => vec3(r.final_states.get(p.as_str())).map(|p| {
                 let ecef = super::geo::ecef_from_eci(
                     p,
                     e.rotation_rate,
@@ -632,7 +637,11 @@ impl Campaign {
                 latitude,
                 longitude,
             } => {
-                let get = |n: &String| r.final_states.get(n).and_then(|v| v.first().copied());
+                let get = |n: &String| {
+                    r.final_states
+                        .get(n.as_str())
+                        .and_then(|v| v.first().copied())
+                };
                 let (rad, lat, lon) = (get(radius)?, get(latitude)?, get(longitude)?);
                 let ecef = [
                     rad * libm::cos(lat) * libm::cos(lon),
