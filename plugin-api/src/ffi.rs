@@ -23,7 +23,7 @@ use abi_stable::{declare_root_module_statics, package_version_strings, sabi_trai
 use crate::decl::Declaration;
 use crate::error::{ErrorKind, ModelError};
 use crate::info::LibraryInfo;
-use crate::instance::{buffer_lengths, check_lengths, create_guarded, Guarded, Instance};
+use crate::instance::{buffer_lengths, create_guarded, Guarded, Instance};
 use crate::io::Buffers;
 use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
 
@@ -610,22 +610,6 @@ impl Instance for DynInstance {
     }
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         to_result(self.model.initialise(FfiIo::from_buffers(b)))
-    }
-    fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        check_lengths(&b, self.lengths)?;
-        // SAFETY: the buffers hold the declared lengths (checked above), live for the call;
-        // the writable ones are distinct `&mut` slices, so disjoint from each other and from
-        // the inputs.
-        to_result(unsafe {
-            self.model.derivatives(
-                b.time,
-                b.stage,
-                b.inputs.as_ptr(),
-                b.states.as_mut_ptr(),
-                b.outputs.as_mut_ptr(),
-                b.derivatives.as_mut_ptr(),
-            )
-        })
     }
     unsafe fn derivatives_raw(
         &self,

@@ -15,8 +15,24 @@ pub trait Instance: Send {
     fn declaration(&self) -> &Declaration;
     /// See [`Model::initialise`].
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError>;
-    /// See [`Model::derivatives`].
-    fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError>;
+    /// See [`Model::derivatives`]: buffers shorter than the declared lengths are refused
+    /// (a model error) before the model sees them.
+    fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
+        check_lengths(&b, self.buffer_lengths())?;
+        // SAFETY: the buffers hold the declared lengths (checked), live for the call; the
+        // writable ones are distinct `&mut` slices, so disjoint from each other and the
+        // inputs.
+        unsafe {
+            self.derivatives_raw(
+                b.time,
+                b.stage,
+                b.inputs.as_ptr(),
+                b.states.as_mut_ptr(),
+                b.outputs.as_mut_ptr(),
+                b.derivatives.as_mut_ptr(),
+            )
+        }
+    }
     /// [`Instance::derivatives`] on bare buffers of the declared lengths, without the
     /// per-call length check: the host's hot call, for a caller that has checked its buffers
     /// against [`Instance::buffer_lengths`] once.
@@ -288,40 +304,12 @@ impl StaticInstance {
     }
 }
 
-impl StaticInstance {
-    /// # Safety
-    ///
-    /// As [`Guarded::derivatives_raw`], for the buffers of `b`.
-    #[inline(never)]
-    unsafe fn call_derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        // SAFETY: the caller's contract.
-        unsafe {
-            self.guarded.derivatives_raw(
-                b.time,
-                b.stage,
-                b.inputs.as_ptr(),
-                b.states.as_mut_ptr(),
-                b.outputs.as_mut_ptr(),
-                b.derivatives.as_mut_ptr(),
-                self.lengths,
-            )
-        }
-    }
-}
-
 impl Instance for StaticInstance {
     fn declaration(&self) -> &Declaration {
         &self.declaration
     }
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.initialise(b)
-    }
-    fn derivatives(&self, b: Buffers<'_>) -> Result<(), ModelError> {
-        check_lengths(&b, self.lengths)?;
-        // SAFETY: the buffers hold the declared lengths (checked), live for the call; the
-        // writable ones are distinct `&mut` slices, so disjoint from each other and the
-        // inputs.
-        unsafe { self.call_derivatives(b) }
     }
     unsafe fn derivatives_raw(
         &self,
