@@ -382,12 +382,7 @@ impl PhasePasses {
         let derivatives = pick(true);
         let mut gather = Vec::new();
         let mut gather_at = Vec::with_capacity(plan.gather.len());
-        for (list, l) in plan.gather.iter().zip(&body.layouts) {
-            assert!(
-                list.iter().all(|&slot| (slot as usize) < body.store_len),
-                "instance `{}`: gather list beyond the store",
-                l.name
-            );
+        for list in &plan.gather {
             gather_at.push(u32_of(gather.len()));
             gather.extend_from_slice(list);
         }
@@ -810,12 +805,7 @@ impl Evaluator {
             let n_inputs = c.n_inputs as usize;
             let buf = &mut self.inputs[c.input_at as usize..][..n_inputs];
             let from = &passes.gather[c.gather_at as usize..][..n_inputs];
-            let store: &[f64] = &self.store;
-            // SAFETY: every index of `gather` is below the store's length (checked when the
-            // schedule was built, against `body.store_len`, the store's length asserted above).
-            for (dst, &src) in buf.iter_mut().zip(from) {
-                *dst = unsafe { *store.get_unchecked(src as usize) };
-            }
+            gather(buf, &self.store, from);
             if c.node_stage == 0 && initialise && !self.initialised[i] {
                 self.initialised[i] = true;
                 let l = &self.body.layouts[i];

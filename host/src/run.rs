@@ -903,21 +903,23 @@ impl Ending {
     /// The event record's text: the condition (`text`, its description), and for a
     /// combination the members that fired.
     fn condition(&self, until: &EndCondition, text: &str) -> String {
-        let mut members = Vec::new();
-        leaf_conditions(until, &mut members);
         match until {
-            EndCondition::Any(_) | EndCondition::All(_) => format!(
-                "{text} (fired: {})",
-                self.order
-                    .iter()
-                    .map(|&i| format!(
-                        "{} at {} s",
-                        members[i].describe(),
-                        self.fired[i].unwrap_or(f64::NAN)
-                    ))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            EndCondition::Any(_) | EndCondition::All(_) => {
+                let mut members = Vec::new();
+                leaf_conditions(until, &mut members);
+                format!(
+                    "{text} (fired: {})",
+                    self.order
+                        .iter()
+                        .map(|&i| format!(
+                            "{} at {} s",
+                            members[i].describe(),
+                            self.fired[i].unwrap_or(f64::NAN)
+                        ))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
             _ => text.to_string(),
         }
     }
@@ -1271,16 +1273,15 @@ fn fly(
         clock.run_due(ev, *t, y, dydt)?;
         progress.row(&ev.store)?;
         let plan = &ev.body.phases[k];
-        let event_name = plan.event_name.clone();
         events.push(EventRecord {
-            name: event_name.clone(),
+            name: plan.event_name.clone(),
             phase: phase_name.clone(),
             condition: ending.condition(&until, &plan.until_text),
             time: *t,
             states: states_of(ev),
             store: ev.store.clone(),
         });
-        ev.on_event(*t, &event_name, dydt)?;
+        ev.on_event(*t, &events[events.len() - 1].name, dydt)?;
         ev.states_from_store(y);
     }
     Ok(())

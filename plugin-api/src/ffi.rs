@@ -23,7 +23,7 @@ use abi_stable::{declare_root_module_statics, package_version_strings, sabi_trai
 use crate::decl::Declaration;
 use crate::error::{ErrorKind, ModelError};
 use crate::info::LibraryInfo;
-use crate::instance::{buffer_lengths, create_guarded, Guarded, Instance};
+use crate::instance::{buffer_lengths, create_guarded, panic_message, Guarded, Instance};
 use crate::io::Buffers;
 use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
 
@@ -243,8 +243,16 @@ pub fn __info(library: &Library, unwinding: bool) -> RString {
         serde_json::to_string(&LibraryInfo::of(library, unwinding))
             .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
     }));
-    info.unwrap_or_else(|_| "{\"error\": \"panicked while describing the library\"}".into())
-        .into()
+    info.unwrap_or_else(|payload| {
+        serde_json::json!({
+            "error": format!(
+                "panicked while describing the library: {}",
+                panic_message(payload.as_ref())
+            )
+        })
+        .to_string()
+    })
+    .into()
 }
 
 /// Plugin side of `create()`; called by the code [`export_library!`](crate::export_library)
@@ -253,10 +261,13 @@ pub fn __info(library: &Library, unwinding: bool) -> RString {
 pub fn __create(library: &Library, req: &CreateRequest<'_>) -> RResult<FfiCreated, FfiError> {
     crate::panic_hook::install_for_library();
     catch_unwind(AssertUnwindSafe(|| create_plugin_model(library, req)))
-        .unwrap_or_else(|_| {
+        .unwrap_or_else(|payload| {
             Err(ModelError::new(
                 ErrorKind::Panicked,
-                "panicked while creating the instance",
+                format!(
+                    "panicked while creating the instance: {}",
+                    panic_message(payload.as_ref())
+                ),
             ))
         })
         .map_err(FfiError::from)

@@ -69,7 +69,8 @@ pub struct Guarded {
     poisoned: AtomicBool,
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+/// A panic's message, with where it panicked when the hook saw it.
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     let text = if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {

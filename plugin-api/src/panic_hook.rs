@@ -4,9 +4,10 @@
 //! attached to the `Panicked` error the host reports. Panics outside model calls keep the
 //! previous hook's behaviour. In a plugin library every call from the host runs under a
 //! panic guard (the model calls, `create` and `info`), so there every panic is a model's and
-//! no per-call flag is needed ([`install_for_library`]; a panic on a thread a model spawns
-//! itself is recorded there too, not printed); models linked into the host binary mark their
-//! calls with a thread-local flag.
+//! no per-call flag is needed ([`install_for_library`]). Not guarded there, and so recorded
+//! instead of printed: a panic on a thread a model spawns itself, and one in a model's `Drop`
+//! (which aborts the process at the library boundary). Models linked into the host binary
+//! mark their calls with a thread-local flag.
 
 use std::cell::Cell;
 use std::cell::RefCell;

@@ -6,7 +6,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 use rts_environment::geodesy::Ellipsoid;
-use rts_plugin_api::{Declarer, Input, Io, IoMut, ModelError};
+use rts_plugin_api::{Declarer, Input, Io, IoMut, ModelError, Output};
+
+use crate::euler231_eom::dcm_ecef_from_eci;
 
 /// Row-major values of a matrix (the ports' layout; nalgebra stores column-major).
 pub(crate) fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
@@ -103,6 +105,65 @@ pub(crate) fn geodetic_position(
         )));
     }
     Ok(ellipsoid.geodetic_to_ecef(latitude, longitude, height))
+}
+
+/// The ECI position and velocity outputs of a kind whose states are Earth-fixed: diagnostic
+/// (no model the derivatives need reads them), so left unwritten at trial calls.
+pub(crate) struct EciOutputs {
+    position_eci: Output,
+    velocity_eci: Output,
+}
+
+impl EciOutputs {
+    pub(crate) fn declare(d: &mut Declarer) -> Self {
+        EciOutputs {
+            position_eci: d
+                .port(
+                    "position_eci",
+                    3,
+                    "m",
+                    "eci",
+                    "CM position, ECI (ECEF = R3(theta0 + Omega t) ECI; = ECEF at t = 0 \
+                     without a launch epoch), m",
+                )
+                .diagnostic_output(),
+            velocity_eci: d
+                .port(
+                    "velocity_eci",
+                    3,
+                    "m/s",
+                    "eci",
+                    "inertial velocity (d/dt of the ECI position), ECI components, m/s",
+                )
+                .diagnostic_output(),
+        }
+    }
+
+    /// Write `C_IE r` and `C_IE (v_rel + Omega x r)` for the ECEF position `r` (m) and the
+    /// Earth-relative velocity `v_rel` (m/s, ECEF), at the time, Earth rate and rotation angle
+    /// of the host inputs `earth`; nothing at a trial call.
+    pub(crate) fn write(
+        &self,
+        io: &mut Io<'_>,
+        earth: &EarthInputs,
+        r: &Vector3<f64>,
+        v_rel: &Vector3<f64>,
+    ) {
+        if io.trial() {
+            return;
+        }
+        let omega_earth = io.scalar(earth.rotation_rate);
+        let c_ie = dcm_ecef_from_eci(
+            io.scalar(earth.time),
+            omega_earth,
+            io.scalar(earth.rotation_angle),
+        )
+        .transpose();
+        let r_eci = c_ie * r;
+        let v_eci = c_ie * (v_rel + Vector3::new(0.0, 0.0, omega_earth).cross(r));
+        io.set(self.position_eci, r_eci.as_slice());
+        io.set(self.velocity_eci, v_eci.as_slice());
+    }
 }
 
 /// The host inputs of a dynamics kind: `time`, `earth_rotation_rate`, `earth_rotation_angle`

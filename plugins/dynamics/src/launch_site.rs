@@ -8,9 +8,10 @@ use rts_plugin_api::params::Params;
 use rts_plugin_api::{Declarer, Input, Io, ModelError, Output};
 
 use crate::common::{
-    declare_gravitation_ecef, declare_mass, geodetic_position, in_range, positive_mass, EarthInputs,
+    declare_gravitation_ecef, declare_mass, geodetic_position, in_range, positive_mass,
+    EarthInputs, EciOutputs,
 };
-use crate::euler231_eom::{dcm_ecef_from_eci, dcm_ned_from_ecef};
+use crate::euler231_eom::dcm_ned_from_ecef;
 
 /// A launch site: geodetic latitude, longitude and height (rad, rad, m) of a point fixed to
 /// the Earth, from the parameters `geodetic_latitude_deg`, `longitude_deg`, `geodetic_altitude`.
@@ -68,8 +69,7 @@ pub(crate) struct KinematicOutputs {
     position_ecef: Output,
     velocity_rel_ecef: Output,
     dcm_body_from_ecef: Output,
-    position_eci: Output,
-    velocity_eci: Output,
+    eci: EciOutputs,
     rate_rel_earth_body: Output,
     velocity_rel_body: Output,
     rate_inertial_body: Output,
@@ -100,25 +100,7 @@ impl KinematicOutputs {
                      dimensionless (constant: the body is fixed in attitude to the Earth)",
                 )
                 .output(),
-            position_eci: d
-                .port(
-                    "position_eci",
-                    3,
-                    "m",
-                    "eci",
-                    "CM position, ECI (ECEF = R3(theta0 + Omega t) ECI; = ECEF at t = 0 \
-                     without a launch epoch), m",
-                )
-                .diagnostic_output(),
-            velocity_eci: d
-                .port(
-                    "velocity_eci",
-                    3,
-                    "m/s",
-                    "eci",
-                    "inertial velocity (d/dt of the ECI position), ECI components, m/s",
-                )
-                .diagnostic_output(),
+            eci: EciOutputs::declare(d),
             rate_rel_earth_body: d
                 .port(
                     "rate_rel_earth_body",
@@ -164,18 +146,8 @@ impl KinematicOutputs {
         c_be: &Matrix3<f64>,
         c_be_row_major: &[f64; 9],
     ) {
-        let omega_earth = io.scalar(earth.rotation_rate);
-        let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
-        if !io.trial() {
-            // The ECI position and velocity (diagnostic) are not needed at a trial call.
-            let t = io.scalar(earth.time);
-            let theta0 = io.scalar(earth.rotation_angle);
-            let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
-            let r_eci = c_ie * r;
-            let v_eci = c_ie * (v + earth_rate.cross(r));
-            io.set(self.position_eci, r_eci.as_slice());
-            io.set(self.velocity_eci, v_eci.as_slice());
-        }
+        let earth_rate = Vector3::new(0.0, 0.0, io.scalar(earth.rotation_rate));
+        self.eci.write(io, earth, r, v);
         let v_body = c_be * v;
         let w_inertial = c_be * earth_rate;
         io.set(self.position_ecef, r.as_slice());

@@ -66,8 +66,8 @@ use rts_plugin_api::{
 };
 
 use crate::attitude::euler231_from_dcm;
-use crate::common::{two_stages, EarthInputs};
-use crate::euler231_eom::{self, dcm_ecef_from_eci, Euler231State, StateTrig, VariableMassMoments};
+use crate::common::{two_stages, EarthInputs, EciOutputs};
+use crate::euler231_eom::{self, Euler231State, StateTrig, VariableMassMoments};
 use crate::initial_conditions::{self, HandedOver, Initial, InitialInputs, Params, Poles, Start};
 use crate::six_dof_ports::{
     declare_rate_inertial_body, declare_rate_rel_earth_body, EcefOutputs, FlightInputs,
@@ -112,8 +112,7 @@ pub struct SixDofEuler231 {
     euler231: State,
     // stage-0 outputs
     ecef: EcefOutputs,
-    position_eci: Output,
-    velocity_eci: Output,
+    eci: EciOutputs,
     rate_rel_earth_body: Output,
     // stage-1 inputs
     inputs: FlightInputs,
@@ -182,25 +181,7 @@ impl SixDofEuler231 {
             .state(&zeros3, ATOL_EULER);
 
         let ecef = EcefOutputs::declare(d);
-        let position_eci = d
-            .port(
-                "position_eci",
-                3,
-                "m",
-                "eci",
-                "CM position, ECI (C_EI = R3(theta0 + Omega t): = ECEF at t = 0 without a \
-                 launch epoch), m",
-            )
-            .diagnostic_output();
-        let velocity_eci = d
-            .port(
-                "velocity_eci",
-                3,
-                "m/s",
-                "eci",
-                "inertial velocity (d/dt of the ECI position), ECI components, m/s",
-            )
-            .diagnostic_output();
+        let eci = EciOutputs::declare(d);
         let rate_rel_earth_body = declare_rate_rel_earth_body(d);
 
         let inputs = FlightInputs::declare(d);
@@ -218,8 +199,7 @@ impl SixDofEuler231 {
             rate_inertial_body,
             euler231,
             ecef,
-            position_eci,
-            velocity_eci,
+            eci,
             rate_rel_earth_body,
             inputs,
             trig_memo: Cell::new(None),
@@ -265,16 +245,7 @@ impl SixDofEuler231 {
         let r = trig.position_ecef(s.radius);
         let v_rel = c_be.transpose() * s.v_rel_body;
         let earth_rate = Vector3::new(0.0, 0.0, omega_earth);
-        if !io.trial() {
-            // The ECI position and velocity (diagnostic) are not needed at a trial call.
-            let t = io.scalar(self.earth.time);
-            let theta0 = io.scalar(self.earth.rotation_angle);
-            let c_ie = dcm_ecef_from_eci(t, omega_earth, theta0).transpose();
-            let r_eci = c_ie * r;
-            let v_eci = c_ie * (v_rel + earth_rate.cross(&r));
-            io.set(self.position_eci, r_eci.as_slice());
-            io.set(self.velocity_eci, v_eci.as_slice());
-        }
+        self.eci.write(io, &self.earth, &r, &v_rel);
         let w_rel = s.omega_body - c_be * earth_rate;
         self.ecef.write(io, &r, &v_rel, &c_be);
         io.set(self.rate_rel_earth_body, w_rel.as_slice());
