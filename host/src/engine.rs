@@ -5,6 +5,7 @@
 use std::ops::Range;
 use std::sync::Arc;
 
+use rts_plugin_api::ffi::HotCall;
 use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
@@ -48,6 +49,10 @@ pub struct Evaluator {
     constants_of: Option<usize>,
     /// The models' states in the store and in the state vector, of the models that have any.
     state_blocks: Vec<StateBlock>,
+    /// Each instance's bare `derivatives` call
+    /// ([`rts_plugin_api::instance::Instance::hot_call`]), taken when the
+    /// evaluator was made: `body.instances` are boxed and never replaced.
+    hot: Vec<HotCall>,
 }
 
 /// One model's states: `len` store values from `slot`, the state vector's from `y_offset`.
@@ -500,8 +505,10 @@ impl Evaluator {
                 len: l.n_states,
             })
             .collect();
+        let hot = body.instances.iter().map(|i| i.hot_call()).collect();
         Evaluator {
             state_blocks,
+            hot,
             store: body.initial_store.clone(),
             body,
             inputs,
@@ -829,18 +836,14 @@ impl Evaluator {
             // schedule was built; the lengths asserted above); they are the instance's
             // buffer lengths (checked then too), other instances' blocks are disjoint from
             // them, and the input buffer is in another allocation.
+            // The hot call is the instance's own, alive in `self.body` and not moved since.
             let r = unsafe {
                 let states = store.add(c.state_slot as usize);
-                self.body.instances[i].derivatives_raw(
-                    t,
-                    c.stage,
-                    buf.as_ptr(),
-                    states,
-                    states.add(c.n_states as usize),
-                    dydt.as_mut_ptr().add(c.y_offset as usize),
-                )
+                let outputs = states.add(c.n_states as usize);
+                let derivatives = dydt.as_mut_ptr().add(c.y_offset as usize);
+                self.hot[i].call(t, c.stage, buf.as_ptr(), states, outputs, derivatives)
             };
-            r.map_err(|e| model_error(&self.body, i, "derivatives", t, e))?;
+            r.map_err(|e| model_error(&self.body, i, "derivatives", t, *e))?;
         }
         self.check_finite(t, dydt, pass)?;
         if pass == Pass::Rest {

@@ -6,7 +6,9 @@
 //! check, so that a version mismatch is reported in one line instead of a layout dump.
 //!
 //! The per-call data ([`FfiIo`]) is a handful of slices; the declaration and the library info
-//! cross the boundary once, as JSON.
+//! cross the boundary once, as JSON. The hot call, `derivatives`, is a bare `extern "C"`
+//! function of the library and its model object ([`FfiHotEntry`], taken once per instance):
+//! the host calls it directly, arguments and status in registers ([`HotCall`]).
 
 #![allow(non_local_definitions)]
 
@@ -23,7 +25,9 @@ use abi_stable::{declare_root_module_statics, package_version_strings, sabi_trai
 use crate::decl::Declaration;
 use crate::error::{ErrorKind, ModelError};
 use crate::info::LibraryInfo;
-use crate::instance::{buffer_lengths, create_guarded, panic_message, Guarded, Instance};
+use crate::instance::{
+    buffer_lengths, create_guarded, panic_message, CallResult, Guarded, Instance, StaticInstance,
+};
 use crate::io::Buffers;
 use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
 
@@ -100,6 +104,169 @@ fn to_ffi(r: Result<(), ModelError>) -> RResult<(), FfiError> {
     r.map_err(FfiError::from).into()
 }
 
+/// The bare `derivatives` entry of an instance ([`FfiHotEntry`]): `object` the instance,
+/// then the arguments of [`Instance::derivatives_raw`]; returns 0, or 1 after writing the
+/// error into `error` (uninitialised until then).
+pub type FfiHotFn = unsafe extern "C" fn(
+    object: *const (),
+    time: f64,
+    stage: u32,
+    inputs: *const f64,
+    states: *mut f64,
+    outputs: *mut f64,
+    derivatives: *mut f64,
+    error: *mut FfiError,
+) -> u32;
+
+/// A model's `derivatives` as a bare function of the library and the object it is called on,
+/// so that the host's hot call is one indirect call into the library, its arguments and the
+/// status in registers (a trait-object method would be three: the host's, abi_stable's shim
+/// and the implementation, with an `RResult` returned through memory between them).
+#[repr(C)]
+#[derive(StableAbi, Clone, Copy)]
+pub struct FfiHotEntry {
+    /// The entry: an [`FfiHotFn`], written out for the layout check.
+    call: unsafe extern "C" fn(
+        *const (),
+        f64,
+        u32,
+        *const f64,
+        *mut f64,
+        *mut f64,
+        *mut f64,
+        *mut FfiError,
+    ) -> u32,
+    /// The object `call` takes first: the library's model object, valid while the trait
+    /// object that gave it lives.
+    object: *const (),
+}
+
+/// An instance's hot `derivatives` call ([`Instance::hot_call`]): a bare function and the
+/// object it is called on, the same for statically and dynamically linked models.
+#[derive(Clone, Copy)]
+pub struct HotCall {
+    call: FfiHotFn,
+    object: *const (),
+}
+
+// SAFETY: `object` is the instance's own model object, which is `Send` (the instance, the
+// only one that hands out its hot call, is); the call takes it by shared reference, as
+// `Instance::derivatives_raw` takes `&self`.
+unsafe impl Send for HotCall {}
+
+impl HotCall {
+    /// [`Instance::derivatives_raw`] of the instance this came from.
+    ///
+    /// # Safety
+    ///
+    /// The contract of [`Instance::derivatives_raw`]; and the instance is alive and has not
+    /// moved since [`Instance::hot_call`] gave this.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn call(
+        &self,
+        time: f64,
+        stage: u32,
+        inputs: *const f64,
+        states: *mut f64,
+        outputs: *mut f64,
+        derivatives: *mut f64,
+    ) -> CallResult {
+        let mut error = std::mem::MaybeUninit::<FfiError>::uninit();
+        // SAFETY: the caller's contract; `error` is written before status 1 is returned.
+        unsafe {
+            match (self.call)(
+                self.object,
+                time,
+                stage,
+                inputs,
+                states,
+                outputs,
+                derivatives,
+                error.as_mut_ptr(),
+            ) {
+                0 => Ok(()),
+                _ => Err(Box::new(ModelError::from(error.assume_init()))),
+            }
+        }
+    }
+
+    /// The hot call of a statically linked instance (valid while it does not move).
+    pub(crate) fn of_static(instance: &StaticInstance) -> HotCall {
+        HotCall {
+            call: static_hot_call,
+            object: instance as *const StaticInstance as *const (),
+        }
+    }
+}
+
+/// Write `r`'s error, if any, into `error`: the status of an [`FfiHotFn`].
+///
+/// # Safety
+///
+/// `error` is valid for a write.
+unsafe fn hot_status(r: CallResult, error: *mut FfiError) -> u32 {
+    match r {
+        Ok(()) => 0,
+        Err(e) => {
+            // SAFETY: the caller's contract.
+            unsafe { error.write(FfiError::from(*e)) };
+            1
+        }
+    }
+}
+
+/// The [`FfiHotFn`] of a [`PluginModel`].
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn plugin_hot_call(
+    object: *const (),
+    time: f64,
+    stage: u32,
+    inputs: *const f64,
+    states: *mut f64,
+    outputs: *mut f64,
+    derivatives: *mut f64,
+    error: *mut FfiError,
+) -> u32 {
+    // SAFETY: `object` is the `PluginModel` whose `hot_entry` gave it, alive (the host's
+    // contract, `HotCall::call`); the rest is `Guarded::derivatives_raw`'s contract, which is
+    // the caller's.
+    unsafe {
+        let model = &*(object as *const PluginModel);
+        let r = model.guarded.derivatives_raw(
+            time,
+            stage,
+            inputs,
+            states,
+            outputs,
+            derivatives,
+            model.lengths,
+        );
+        hot_status(r, error)
+    }
+}
+
+/// The [`FfiHotFn`] of a [`StaticInstance`].
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn static_hot_call(
+    object: *const (),
+    time: f64,
+    stage: u32,
+    inputs: *const f64,
+    states: *mut f64,
+    outputs: *mut f64,
+    derivatives: *mut f64,
+    error: *mut FfiError,
+) -> u32 {
+    // SAFETY: `object` is the `StaticInstance` whose `hot_call` gave it, alive and not moved
+    // since (`HotCall::call`'s contract); the rest is the caller's contract.
+    unsafe {
+        let instance = &*(object as *const StaticInstance);
+        let r = instance.derivatives_raw(time, stage, inputs, states, outputs, derivatives);
+        hot_status(r, error)
+    }
+}
+
 /// What the host asks a library to create. A plain struct passed by reference: never add
 /// fields; put new data in `parameters_json` or `extension_json`.
 #[repr(C)]
@@ -139,26 +306,10 @@ pub struct FfiCreated {
 pub trait FfiModel: Send {
     /// See `Model::initialise`.
     fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
-    /// See `Model::derivatives`: the hot call of every evaluation. Its buffers go as bare
-    /// pointers, in registers: their lengths are the model's declared ones, known on both
-    /// sides. (An [`FfiIo`] or slice arguments travel through memory, and copying their
-    /// just-written pointer and length words with 16-byte loads stalls store-to-load
-    /// forwarding, several times per call.)
-    ///
-    /// # Safety
-    ///
-    /// Each pointer must address a buffer of at least the model's declared length (inputs,
-    /// states, outputs, and states again for the derivatives), valid for the call, the three
-    /// writable ones not overlapping each other or the inputs.
-    unsafe fn derivatives(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-    ) -> RResult<(), FfiError>;
+    /// `Model::derivatives`, the hot call of every evaluation, as a bare function
+    /// ([`FfiHotEntry`]; its buffers go as bare pointers in registers: their lengths are the
+    /// model's declared ones, known on both sides).
+    fn hot_entry(&self) -> FfiHotEntry;
     /// See `Model::discrete_update`.
     fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
     /// See `Model::step_accepted`.
@@ -180,29 +331,6 @@ impl FfiModel for PluginModel {
     fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
         to_ffi(self.guarded.initialise(io.into_buffers()))
     }
-    unsafe fn derivatives(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-    ) -> RResult<(), FfiError> {
-        // SAFETY: the caller's contract (the trait method's): buffers of the declared
-        // lengths, live for the call, the writable ones disjoint.
-        to_ffi(unsafe {
-            self.guarded.derivatives_raw(
-                time,
-                stage,
-                inputs,
-                states,
-                outputs,
-                derivatives,
-                self.lengths,
-            )
-        })
-    }
     fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError> {
         to_ffi(self.guarded.discrete_update(io.into_buffers()))
     }
@@ -211,6 +339,12 @@ impl FfiModel for PluginModel {
     }
     fn on_event(&mut self, event: RStr<'_>, io: FfiIo<'_>) -> RResult<(), FfiError> {
         to_ffi(self.guarded.on_event(event.as_str(), io.into_buffers()))
+    }
+    fn hot_entry(&self) -> FfiHotEntry {
+        FfiHotEntry {
+            call: plugin_hot_call,
+            object: self as *const PluginModel as *const (),
+        }
     }
 }
 
@@ -569,8 +703,14 @@ impl DynLibrary {
             .map_err(ModelError::from)?;
         let declaration: Declaration = serde_json::from_str(created.declaration_json.as_str())
             .map_err(|e| ModelError::model(format!("invalid declaration from plugin: {e}")))?;
+        let entry = created.model.hot_entry();
+        let hot = HotCall {
+            call: entry.call,
+            object: entry.object,
+        };
         Ok(DynInstance {
             model: created.model,
+            hot,
             lengths: buffer_lengths(&declaration),
             declaration,
             _log: log_box,
@@ -609,6 +749,8 @@ fn abi_error(path: &Path, e: LibraryError) -> LoadError {
 pub struct DynInstance {
     // Dropped before `_log`, which it may call.
     model: FfiModelBox,
+    /// The model's bare `derivatives` entry; its object lives in `model`.
+    hot: HotCall,
     declaration: Declaration,
     /// Declared lengths of the input, state and output buffers.
     lengths: [usize; 3],
@@ -630,15 +772,19 @@ impl Instance for DynInstance {
         states: *mut f64,
         outputs: *mut f64,
         derivatives: *mut f64,
-    ) -> Result<(), ModelError> {
-        // SAFETY: the caller's contract (the trait method's), which is the FFI method's.
-        to_result(unsafe {
-            self.model
-                .derivatives(time, stage, inputs, states, outputs, derivatives)
-        })
+    ) -> CallResult {
+        // SAFETY: the caller's contract (the trait method's), which is the hot call's; the
+        // model object is alive in `self.model`.
+        unsafe {
+            self.hot
+                .call(time, stage, inputs, states, outputs, derivatives)
+        }
     }
     fn buffer_lengths(&self) -> [usize; 3] {
         self.lengths
+    }
+    fn hot_call(&self) -> HotCall {
+        self.hot
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         to_result(self.model.discrete_update(FfiIo::from_buffers(b)))

@@ -6,8 +6,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::decl::{Declaration, Declarer};
 use crate::error::{ErrorKind, ModelError};
+use crate::ffi::HotCall;
 use crate::io::{Buffers, Io, IoMut};
 use crate::model::{CreateContext, Library, Model};
+
+/// The result of the hot call, [`Instance::derivatives_raw`]: the error boxed, so that the
+/// result is one pointer-sized word, returned in a register through every layer of the call
+/// chain. (A `Result<(), ModelError>` is four words returned through memory, and each layer
+/// copied it with 16-byte loads of the layer below's 8-byte stores: a store-forwarding
+/// stall of some ten cycles per copy, several per call.)
+pub type CallResult = Result<(), Box<ModelError>>;
 
 /// A created model instance as the host drives it.
 pub trait Instance: Send {
@@ -32,6 +40,7 @@ pub trait Instance: Send {
                 b.derivatives.as_mut_ptr(),
             )
         }
+        .map_err(|e| *e)
     }
     /// [`Instance::derivatives`] on bare buffers of the declared lengths, without the
     /// per-call length check: the host's hot call, for a caller that has checked its buffers
@@ -51,9 +60,13 @@ pub trait Instance: Send {
         states: *mut f64,
         outputs: *mut f64,
         derivatives: *mut f64,
-    ) -> Result<(), ModelError>;
+    ) -> CallResult;
     /// The declared lengths `[inputs, states, outputs]` of its buffers.
     fn buffer_lengths(&self) -> [usize; 3];
+    /// [`Instance::derivatives_raw`] as a bare function and object pointer
+    /// ([`HotCall::call`]), valid while the instance lives and does not move (an instance in
+    /// a `Box` does not), for a host that calls it without going through this trait.
+    fn hot_call(&self) -> HotCall;
     /// See [`Model::discrete_update`].
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError>;
     /// See [`Model::step_accepted`].
@@ -132,7 +145,7 @@ impl Guarded {
         outputs: *mut f64,
         derivatives: *mut f64,
         [n_inputs, n_states, n_outputs]: [usize; 3],
-    ) -> Result<(), ModelError> {
+    ) -> CallResult {
         // SAFETY: the caller's contract.
         let (inputs, states, outputs, derivatives) = unsafe {
             (
@@ -144,7 +157,7 @@ impl Guarded {
         };
         let mut io = Io::from_parts(time, stage, inputs, states, outputs, derivatives);
         let io = &mut io;
-        guard(&self.poisoned, "derivatives", || self.model.derivatives(io))
+        guard_call(&self.poisoned, "derivatives", || self.model.derivatives(io))
     }
 
     /// See [`Model::discrete_update`].
@@ -236,20 +249,31 @@ fn guard(
     what: &str,
     f: impl FnOnce() -> Result<(), ModelError>,
 ) -> Result<(), ModelError> {
+    guard_call(poisoned, what, f).map_err(|e| *e)
+}
+
+/// Run model code `f` behind the panic guard of an instance: a poisoned instance is not
+/// called, a panic poisons it. The model's result is reduced to a [`CallResult`] right
+/// where the model returns it.
+fn guard_call(
+    poisoned: &AtomicBool,
+    what: &str,
+    f: impl FnOnce() -> Result<(), ModelError>,
+) -> CallResult {
     if poisoned.load(Ordering::Relaxed) {
-        return Err(ModelError::new(
+        return Err(Box::new(ModelError::new(
             ErrorKind::Panicked,
             format!("instance poisoned by an earlier panic; {what} not called"),
-        ));
+        )));
     }
-    match crate::panic_hook::in_model(|| catch_unwind(AssertUnwindSafe(f))) {
+    match crate::panic_hook::in_model(|| catch_unwind(AssertUnwindSafe(|| f().map_err(Box::new)))) {
         Ok(r) => r,
         Err(payload) => {
             poisoned.store(true, Ordering::Relaxed);
-            Err(ModelError::new(
+            Err(Box::new(ModelError::new(
                 ErrorKind::Panicked,
                 format!("panicked in {what}: {}", panic_message(payload.as_ref())),
-            ))
+            )))
         }
     }
 }
@@ -320,7 +344,7 @@ impl Instance for StaticInstance {
         states: *mut f64,
         outputs: *mut f64,
         derivatives: *mut f64,
-    ) -> Result<(), ModelError> {
+    ) -> CallResult {
         // SAFETY: the caller's contract (the trait method's).
         unsafe {
             self.guarded.derivatives_raw(
@@ -336,6 +360,9 @@ impl Instance for StaticInstance {
     }
     fn buffer_lengths(&self) -> [usize; 3] {
         self.lengths
+    }
+    fn hot_call(&self) -> HotCall {
+        HotCall::of_static(self)
     }
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.discrete_update(b)
