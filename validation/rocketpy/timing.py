@@ -13,10 +13,10 @@ Equal accuracy: each tool flies at the loosest tolerance at which its apogee is 
 of its own converged solution.
 - rts: matched.json without its h_max (RocketPy's step is unbounded too); the converged
   solution is the flight at relative tolerance 1e-12 (every absolute
-  tolerance of matched.json scaled by the same factor); rtol 1e-3 .. 1e-11 are tried (the
-  ladder starts where RocketPy's does), and the loosest whose apogee and every tighter one's
+  tolerance of matched.json scaled by the same factor); rtol 1e-1 .. 1e-11 are tried (both
+  ladders start at 1e-1), and the loosest whose apogee and every tighter one's
   are within 0.1 m is taken.
-- RocketPy: rtol 1e-3, 1e-4, ... (its default absolute tolerances scaled by the same
+- RocketPy: rtol 1e-1, 1e-2, ... (its default absolute tolerances scaled by the same
   factor as rtol from its default 1e-6) is tightened until the apogee changes by less than
   0.1 m from one decade to the next; the tighter of those two is its converged solution.
 
@@ -56,8 +56,8 @@ MODEL = os.path.join(HERE, "matched.json")
 TIMED_MODEL = None  # set in main(): matched.json without h_max
 ACCURACY = 0.1  # m of apogee
 RTS_REFERENCE_RTOL = 1e-12
-RTS_RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
-RPY_RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
+RTS_RTOLS = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
+RPY_RTOLS = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 # RocketPy's default Flight tolerances (rtol 1e-6 with these absolute tolerances)
 RPY_DEFAULT_RTOL = 1e-6
 RPY_DEFAULT_ATOL = 6 * [1e-3] + 4 * [1e-6] + 3 * [1e-3]
