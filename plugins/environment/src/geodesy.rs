@@ -177,8 +177,10 @@ impl Ellipsoid {
                 latitude = if dist == 0.0 { FRAC_PI_2 } else { z.atan2(p) };
             }
         } else {
-            // Vermeille's p, q, r; S = r^3 s; T = r t; u, v, w, k as in his paper.
-            let mut pp = (p / self.a).powi(2);
+            // Vermeille's p, q, r; S = r^3 s; T = r t; u, v, w, k as in his paper. His p from
+            // x and y, not from hypot(x, y): the chain of square roots and divisions below
+            // does not wait for the hypot.
+            let mut pp = (x / self.a).powi(2) + (y / self.a).powi(2);
             let mut qq = e2m * (z / self.a).powi(2);
             let rr = (pp + qq - e4) / 6.0;
             if self.f < 0.0 {
