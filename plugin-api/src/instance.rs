@@ -255,6 +255,7 @@ fn guard(
 /// Run model code `f` behind the panic guard of an instance: a poisoned instance is not
 /// called, a panic poisons it. The model's result is reduced to a [`CallResult`] right
 /// where the model returns it.
+#[inline]
 fn guard_call(
     poisoned: &AtomicBool,
     what: &str,

@@ -51,6 +51,7 @@ pub(crate) fn install() {
 }
 
 /// Run `f` as model code: a panic inside it is recorded, not printed.
+#[inline]
 pub(crate) fn in_model<R>(f: impl FnOnce() -> R) -> R {
     if LIBRARY.load(Ordering::Relaxed) {
         return f();
