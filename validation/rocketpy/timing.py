@@ -29,13 +29,17 @@ Times:
   fly, write the CSV at 1 ms and the summary) is timed too.
 - RocketPy: `Flight(...)` (the integration to apogee; the rocket and environment are built
   before), median of the repetitions.
-Both run one after the other in this one process run, on the same machine state.
+Both run one after the other in this one process run: RocketPy's repetitions first, then
+rts's for at least as long a time (so at least as many as RocketPy's, and as many more as
+fit: this VM's speed changes in spells of tens of milliseconds, which 51 flights of rts
+(~10 ms) would sample only one or two of, where RocketPy's (~1.5 s) average over many).
 """
 
 import argparse
 import atexit
 import collections
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -114,6 +118,7 @@ def rocketpy_flight(env, rtol, repeats):
     times = []
     apogee = None
     steps = None
+    start = time.perf_counter()
     for _ in range(repeats):
         rocket = compare.build_rocket()
         t0 = time.perf_counter()
@@ -124,7 +129,8 @@ def rocketpy_flight(env, rtol, repeats):
         times.append(time.perf_counter() - t0)
         apogee = float(flight.apogee - env.elevation)
         steps = len(flight.solution)
-    return {"apogee": apogee, "time": statistics.median(times), "steps": steps}
+    return {"apogee": apogee, "time": statistics.median(times), "steps": steps,
+            "span": time.perf_counter() - start}
 
 
 def main():
@@ -176,9 +182,16 @@ def main():
                     if x["apogee"] > 1.0 and abs(x["apogee"] - rpy_ref) < ACCURACY)
 
     # ------------------------------------------------------ timed, side by side
-    print(f"\nTimed ({args.repeats} runs each, medians), one after the other:")
-    rts = rts_flight(exe, rts_rtol, args.repeats)
+    # RocketPy first; then rts repeated for at least as long (its flights are ~200 times
+    # shorter, and this VM's speed changes in spells of tens of milliseconds: 51 rts flights
+    # would sample one or two spells where RocketPy's 51 average over many).
     rpy = rocketpy_flight(env, rpy_rtol, args.repeats)
+    probe = rts_flight(exe, rts_rtol, 5)
+    rts_repeats = max(args.repeats,
+                      math.ceil(rpy["span"] / (probe["time"] + probe["load"])))
+    rts = rts_flight(exe, rts_rtol, rts_repeats)
+    print(f"\nTimed (medians; RocketPy {args.repeats} runs over {rpy['span']:.1f} s, then rts "
+          f"{rts_repeats} runs over at least as long), one after the other:")
     proc = rts_process(args.repeats)
     ratio = rpy["time"] / rts["time"]
     print(f"  rts      rtol {rts_rtol:g}: apogee {rts['apogee']:.4f} m "
