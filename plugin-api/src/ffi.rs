@@ -194,7 +194,7 @@ impl HotCall {
     /// The hot call of a statically linked instance (valid while it does not move).
     pub(crate) fn of_static(instance: &StaticInstance) -> HotCall {
         HotCall {
-            call: static_hot_call,
+            call: hot_call_of::<StaticInstance>,
             object: instance as *const StaticInstance as *const (),
         }
     }
@@ -216,9 +216,27 @@ unsafe fn hot_status(r: CallResult, error: *mut FfiError) -> u32 {
     }
 }
 
-/// The [`FfiHotFn`] of a [`PluginModel`].
+/// An object a hot entry is made of: a guarded model and its declared buffer lengths.
+pub(crate) trait HotTarget {
+    /// The model behind its guard.
+    fn guarded(&self) -> &Guarded;
+    /// The declared lengths `[inputs, states, outputs]` of its buffers.
+    fn lengths(&self) -> [usize; 3];
+}
+
+impl HotTarget for PluginModel {
+    fn guarded(&self) -> &Guarded {
+        &self.guarded
+    }
+    fn lengths(&self) -> [usize; 3] {
+        self.lengths
+    }
+}
+
+/// The [`FfiHotFn`] of a `T` (a plugin library's model object, or a statically linked
+/// instance).
 #[allow(clippy::too_many_arguments)]
-unsafe extern "C" fn plugin_hot_call(
+unsafe extern "C" fn hot_call_of<T: HotTarget>(
     object: *const (),
     time: f64,
     stage: u32,
@@ -228,41 +246,20 @@ unsafe extern "C" fn plugin_hot_call(
     derivatives: *mut f64,
     error: *mut FfiError,
 ) -> u32 {
-    // SAFETY: `object` is the `PluginModel` whose `hot_entry` gave it, alive (the host's
-    // contract, `HotCall::call`); the rest is `Guarded::derivatives_raw`'s contract, which is
-    // the caller's.
+    // SAFETY: `object` is the `T` the entry was made of, alive and not moved since (the
+    // host's contract, `HotCall::call`); the rest is `Guarded::derivatives_raw`'s contract,
+    // which is the caller's.
     unsafe {
-        let model = &*(object as *const PluginModel);
-        let r = model.guarded.derivatives_raw(
+        let target = &*(object as *const T);
+        let r = target.guarded().derivatives_raw(
             time,
             stage,
             inputs,
             states,
             outputs,
             derivatives,
-            model.lengths,
+            target.lengths(),
         );
-        hot_status(r, error)
-    }
-}
-
-/// The [`FfiHotFn`] of a [`StaticInstance`].
-#[allow(clippy::too_many_arguments)]
-unsafe extern "C" fn static_hot_call(
-    object: *const (),
-    time: f64,
-    stage: u32,
-    inputs: *const f64,
-    states: *mut f64,
-    outputs: *mut f64,
-    derivatives: *mut f64,
-    error: *mut FfiError,
-) -> u32 {
-    // SAFETY: `object` is the `StaticInstance` whose `hot_call` gave it, alive and not moved
-    // since (`HotCall::call`'s contract); the rest is the caller's contract.
-    unsafe {
-        let instance = &*(object as *const StaticInstance);
-        let r = instance.derivatives_raw(time, stage, inputs, states, outputs, derivatives);
         hot_status(r, error)
     }
 }
@@ -342,7 +339,7 @@ impl FfiModel for PluginModel {
     }
     fn hot_entry(&self) -> FfiHotEntry {
         FfiHotEntry {
-            call: plugin_hot_call,
+            call: hot_call_of::<PluginModel>,
             object: self as *const PluginModel as *const (),
         }
     }

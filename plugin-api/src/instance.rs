@@ -330,6 +330,15 @@ impl StaticInstance {
     }
 }
 
+impl crate::ffi::HotTarget for StaticInstance {
+    fn guarded(&self) -> &Guarded {
+        &self.guarded
+    }
+    fn lengths(&self) -> [usize; 3] {
+        self.lengths
+    }
+}
+
 impl Instance for StaticInstance {
     fn declaration(&self) -> &Declaration {
         &self.declaration
