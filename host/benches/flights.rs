@@ -416,7 +416,7 @@ impl Bench {
                     let mut states = ev.store[l.state_slot..l.state_slot + l.n_states].to_vec();
                     let mut outputs = ev.store[l.output_slot..l.output_slot + l.n_outputs].to_vec();
                     let mut derivatives = vec![0.0; l.n_states];
-                    let instance = &ev.body.instances[i];
+                    let instance = &ev.body.instances()[i];
                     let mut samples = Vec::new();
                     for _ in 0..self.repeats.max(1) {
                         let t0 = Instant::now();

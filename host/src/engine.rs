@@ -5,7 +5,6 @@
 use std::ops::Range;
 use std::sync::Arc;
 
-use rts_plugin_api::ffi::HotCall;
 use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
@@ -49,10 +48,6 @@ pub struct Evaluator {
     constants_of: Option<usize>,
     /// The models' states in the store and in the state vector, of the models that have any.
     state_blocks: Vec<StateBlock>,
-    /// Each instance's bare `derivatives` call
-    /// ([`rts_plugin_api::instance::Instance::hot_call`]), taken when the
-    /// evaluator was made: `body.instances` are boxed and never replaced.
-    hot: Vec<HotCall>,
 }
 
 /// One model's states: `len` store values from `slot`, the state vector's from `y_offset`.
@@ -505,10 +500,8 @@ impl Evaluator {
                 len: l.n_states,
             })
             .collect();
-        let hot = body.instances.iter().map(|i| i.hot_call()).collect();
         Evaluator {
             state_blocks,
-            hot,
             store: body.initial_store.clone(),
             body,
             inputs,
@@ -836,12 +829,12 @@ impl Evaluator {
             // schedule was built; the lengths asserted above); they are the instance's
             // buffer lengths (checked then too), other instances' blocks are disjoint from
             // them, and the input buffer is in another allocation.
-            // The hot call is the instance's own, alive in `self.body` and not moved since.
+            // The hot call is the instance's own, alive in `self.body` (`Body::hot`).
             let r = unsafe {
                 let states = store.add(c.state_slot as usize);
                 let outputs = states.add(c.n_states as usize);
                 let derivatives = dydt.as_mut_ptr().add(c.y_offset as usize);
-                self.hot[i].call(t, c.stage, buf.as_ptr(), states, outputs, derivatives)
+                self.body.hot[i].call(t, c.stage, buf.as_ptr(), states, outputs, derivatives)
             };
             r.map_err(|e| model_error(&self.body, i, "derivatives", t, *e))?;
         }
@@ -994,7 +987,7 @@ impl Evaluator {
         call: &'static str,
         select: fn(&Declaration) -> bool,
         mut f: impl FnMut(
-            &mut Box<dyn rts_plugin_api::instance::Instance>,
+            &mut dyn rts_plugin_api::instance::Instance,
             (Buffers<'_>, usize),
         ) -> Result<(), rts_plugin_api::ModelError>,
     ) -> Result<(), RunError> {
@@ -1010,7 +1003,7 @@ impl Evaluator {
             let (states, outputs) =
                 self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
             let r = f(
-                &mut self.body.instances[i],
+                &mut *self.body.instances[i],
                 (
                     Buffers {
                         time: t,

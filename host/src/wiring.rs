@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
 use indexmap::IndexMap;
 use rts_plugin_api::decl::{Declaration, PortRole};
+use rts_plugin_api::ffi::HotCall;
 use rts_plugin_api::instance::Instance;
 
 use crate::config::{BodySpec, Condition, EarthConstants, PhaseModels, PhaseSpec};
@@ -271,8 +272,12 @@ pub struct PhasePlan {
 pub struct Body {
     /// Body name.
     pub name: String,
-    /// The instances, in JSON order.
-    pub instances: Vec<Box<dyn Instance>>,
+    /// The instances, in JSON order (never replaced once wired: [`Body::hot`] points into
+    /// them; read them through [`Body::instances`]).
+    pub(crate) instances: Vec<Box<dyn Instance>>,
+    /// Each instance's bare `derivatives` call ([`Instance::hot_call`]), taken when wired;
+    /// valid while the boxed instances live, which they do as long as this body.
+    pub(crate) hot: Vec<HotCall>,
     /// Their layouts.
     pub layouts: Vec<InstanceLayout>,
     /// Every variable.
@@ -300,6 +305,13 @@ pub struct Body {
     /// The evaluation schedule, built at preparation once the plan is final
     /// ([`crate::engine::Schedule::of`]); none until then.
     pub schedule: Option<crate::engine::Schedule>,
+}
+
+impl Body {
+    /// The instances, in JSON order.
+    pub fn instances(&self) -> &[Box<dyn Instance>] {
+        &self.instances
+    }
 }
 
 /// Store index of `sim.time`.
@@ -631,6 +643,7 @@ pub fn wire(
     }
     Ok(Body {
         name: body.to_string(),
+        hot: instances.iter().map(|i| i.hot_call()).collect(),
         instances,
         layouts,
         variables,

@@ -10,9 +10,9 @@ use crate::ffi::HotCall;
 use crate::io::{Buffers, Io, IoMut};
 use crate::model::{CreateContext, Library, Model};
 
-/// The result of the hot call, [`Instance::derivatives_raw`]: the error boxed, so that the
-/// result is one pointer-sized word, returned in a register through every layer of the call
-/// chain. (A `Result<(), ModelError>` is four words returned through memory, and each layer
+/// The result of the raw and hot `derivatives` calls ([`Instance::derivatives_raw`],
+/// [`HotCall::call`]): the error boxed, so that the result is one pointer-sized word,
+/// returned in a register through every layer of the call chain. (A `Result<(), ModelError>` is four words returned through memory, and each layer
 /// copied it with 16-byte loads of the layer below's 8-byte stores: a store-forwarding
 /// stall of some ten cycles per copy, several per call.)
 pub type CallResult = Result<(), Box<ModelError>>;
@@ -43,8 +43,9 @@ pub trait Instance: Send {
         .map_err(|e| *e)
     }
     /// [`Instance::derivatives`] on bare buffers of the declared lengths, without the
-    /// per-call length check: the host's hot call, for a caller that has checked its buffers
-    /// against [`Instance::buffer_lengths`] once.
+    /// per-call length check, for a caller that has checked its buffers against
+    /// [`Instance::buffer_lengths`] once (the host calls the same through
+    /// [`Instance::hot_call`]).
     ///
     /// # Safety
     ///
