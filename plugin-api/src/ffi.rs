@@ -173,7 +173,8 @@ impl HotCall {
         derivatives: *mut f64,
     ) -> CallResult {
         let mut error = std::mem::MaybeUninit::<FfiError>::uninit();
-        // SAFETY: the caller's contract; `error` is written before status 1 is returned.
+        // SAFETY: the caller's contract; `error` is written before status 1 is returned, and
+        // read only then.
         unsafe {
             match (self.call)(
                 self.object,
@@ -186,7 +187,10 @@ impl HotCall {
                 error.as_mut_ptr(),
             ) {
                 0 => Ok(()),
-                _ => Err(Box::new(ModelError::from(error.assume_init()))),
+                1 => Err(Box::new(ModelError::from(error.assume_init()))),
+                status => Err(Box::new(ModelError::model(format!(
+                    "the plugin's derivatives entry returned status {status} (0 or 1 expected)"
+                )))),
             }
         }
     }
