@@ -105,8 +105,8 @@ fn to_ffi(r: Result<(), ModelError>) -> RResult<(), FfiError> {
 }
 
 /// The bare `derivatives` entry of an instance ([`FfiHotEntry`]): `object` the instance,
-/// then the arguments of [`Instance::derivatives_raw`]; returns 0, or 1 after writing the
-/// error into `error` (uninitialised until then).
+/// then the arguments of [`HotCall::call`]; returns 0, or 1 after writing the error into
+/// `error` (uninitialised until then).
 pub type FfiHotFn = unsafe extern "C" fn(
     object: *const (),
     time: f64,
@@ -151,16 +151,20 @@ pub struct HotCall {
 
 // SAFETY: `object` is the instance's own model object, which is `Send` (the instance, the
 // only one that hands out its hot call, is); the call takes it by shared reference, as
-// `Instance::derivatives_raw` takes `&self`.
+// `Instance::derivatives` takes `&self`.
 unsafe impl Send for HotCall {}
 
 impl HotCall {
-    /// [`Instance::derivatives_raw`] of the instance this came from.
+    /// [`Instance::derivatives`] of the instance this came from, on bare buffers of its
+    /// declared lengths ([`Instance::buffer_lengths`], checked once by the caller), without
+    /// the per-call length check.
     ///
     /// # Safety
     ///
-    /// The contract of [`Instance::derivatives_raw`]; and the instance is alive and has not
-    /// moved since [`Instance::hot_call`] gave this.
+    /// Each pointer addresses a buffer of at least its declared length (inputs, states,
+    /// outputs, and the states' length for the derivatives), valid for the call; the
+    /// writable ones do not overlap each other or the inputs; and the instance is alive and
+    /// has not moved since [`Instance::hot_call`] gave this.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub unsafe fn call(
@@ -764,22 +768,6 @@ impl Instance for DynInstance {
     }
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         to_result(self.model.initialise(FfiIo::from_buffers(b)))
-    }
-    unsafe fn derivatives_raw(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-    ) -> CallResult {
-        // SAFETY: the caller's contract (the trait method's), which is the hot call's; the
-        // model object is alive in `self.model`.
-        unsafe {
-            self.hot
-                .call(time, stage, inputs, states, outputs, derivatives)
-        }
     }
     fn buffer_lengths(&self) -> [usize; 3] {
         self.lengths

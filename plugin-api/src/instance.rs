@@ -10,11 +10,11 @@ use crate::ffi::HotCall;
 use crate::io::{Buffers, Io, IoMut};
 use crate::model::{CreateContext, Library, Model};
 
-/// The result of the raw and hot `derivatives` calls ([`Instance::derivatives_raw`],
-/// [`HotCall::call`]): the error boxed, so that the result is one pointer-sized word,
-/// returned in a register through every layer of the call chain. (A `Result<(), ModelError>` is four words returned through memory, and each layer
-/// copied it with 16-byte loads of the layer below's 8-byte stores: a store-forwarding
-/// stall of some ten cycles per copy, several per call.)
+/// The result of the hot `derivatives` call ([`HotCall::call`]): the error boxed, so that the
+/// result is one pointer-sized word, returned in a register through every layer of the call
+/// chain. (A `Result<(), ModelError>` is four words returned through memory, and each layer
+/// copied it with 16-byte loads of the layer below's 8-byte stores: a store-forwarding stall
+/// of some ten cycles per copy, several per call.)
 pub type CallResult = Result<(), Box<ModelError>>;
 
 /// A created model instance as the host drives it.
@@ -29,9 +29,9 @@ pub trait Instance: Send {
         check_lengths(&b, self.buffer_lengths())?;
         // SAFETY: the buffers hold the declared lengths (checked), live for the call; the
         // writable ones are distinct `&mut` slices, so disjoint from each other and the
-        // inputs.
+        // inputs; the instance is alive and borrowed for the call.
         unsafe {
-            self.derivatives_raw(
+            self.hot_call().call(
                 b.time,
                 b.stage,
                 b.inputs.as_ptr(),
@@ -42,31 +42,11 @@ pub trait Instance: Send {
         }
         .map_err(|e| *e)
     }
-    /// [`Instance::derivatives`] on bare buffers of the declared lengths, without the
-    /// per-call length check, for a caller that has checked its buffers against
-    /// [`Instance::buffer_lengths`] once (the host calls the same through
-    /// [`Instance::hot_call`]).
-    ///
-    /// # Safety
-    ///
-    /// Each pointer addresses a buffer of at least its declared length (inputs, states,
-    /// outputs, and the states' length for the derivatives), valid for the call; the
-    /// writable ones do not overlap each other or the inputs.
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn derivatives_raw(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-    ) -> CallResult;
     /// The declared lengths `[inputs, states, outputs]` of its buffers.
     fn buffer_lengths(&self) -> [usize; 3];
-    /// [`Instance::derivatives_raw`] as a bare function and object pointer
-    /// ([`HotCall::call`]), valid while the instance lives and does not move (an instance in
-    /// a `Box` does not), for a host that calls it without going through this trait.
+    /// [`Instance::derivatives`] without the length check, as a bare function and object
+    /// pointer ([`HotCall::call`]), valid while the instance lives and does not move (an
+    /// instance in a `Box` does not): the host's hot call, made without this trait.
     fn hot_call(&self) -> HotCall;
     /// See [`Model::discrete_update`].
     fn discrete_update(&mut self, b: Buffers<'_>) -> Result<(), ModelError>;
@@ -346,28 +326,6 @@ impl Instance for StaticInstance {
     }
     fn initialise(&mut self, b: Buffers<'_>) -> Result<(), ModelError> {
         self.guarded.initialise(b)
-    }
-    unsafe fn derivatives_raw(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-    ) -> CallResult {
-        // SAFETY: the caller's contract (the trait method's).
-        unsafe {
-            self.guarded.derivatives_raw(
-                time,
-                stage,
-                inputs,
-                states,
-                outputs,
-                derivatives,
-                self.lengths,
-            )
-        }
     }
     fn buffer_lengths(&self) -> [usize; 3] {
         self.lengths
