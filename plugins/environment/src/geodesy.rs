@@ -28,6 +28,16 @@ pub struct Geodetic {
     pub height: f64,
 }
 
+/// The largest flattening [`Ellipsoid::geodetic_by_iteration`] converts (tested up to it).
+const ITERATION_MAX_FLATTENING: f64 = 0.01;
+/// The distances from the centre, in units of a, between which
+/// [`Ellipsoid::geodetic_by_iteration`] converts (its tests sweep them): some 950 km below the
+/// Earth's surface to 2e8 m.
+const ITERATION_RADII: [f64; 2] = [0.85, 32.0];
+/// The distance from the axis, in units of a, above which [`Ellipsoid::geodetic_by_iteration`]
+/// converts (6 mm for the Earth): nearer, its ratios underflow.
+const ITERATION_MIN_AXIS_DISTANCE: f64 = 1e-9;
+
 impl Ellipsoid {
     /// WGS-84: a = 6378137 m, f = 1/298.257223563.
     pub const WGS84: Ellipsoid = Ellipsoid {
@@ -143,10 +153,107 @@ impl Ellipsoid {
     /// The geodetic coordinates of an ECEF position `r` (m) of [`Ellipsoid::ecef_to_geodetic`],
     /// off the special cases (beyond 2a/epsilon, the centre of a sphere, the equatorial plane
     /// inside the evolute) the sine and cosine of the latitude (`None` in those cases), and
-    /// the distance from the axis `hypot(x, y)` (m). Without `ANGLES` the longitude, and the latitude
+    /// the distance from the axis (m). Without `ANGLES` the longitude, and the latitude
     /// where its sine and cosine are returned, are NaN instead (not formed).
+    ///
+    /// Within [`Ellipsoid::iterates_at`] by [`Ellipsoid::geodetic_by_iteration`], elsewhere
+    /// by Vermeille's closed form.
     #[inline]
     fn geodetic_and_trig<const ANGLES: bool>(
+        &self,
+        r: &Vector3<f64>,
+    ) -> (Geodetic, Option<(f64, f64)>, f64) {
+        if self.iterates_at(r) {
+            self.geodetic_by_iteration::<ANGLES>(r)
+        } else {
+            self.geodetic_closed_form::<ANGLES>(r)
+        }
+    }
+
+    /// Whether [`Ellipsoid::geodetic_by_iteration`] converts `r` (ECEF, m): an oblate
+    /// ellipsoid of flattening up to [`ITERATION_MAX_FLATTENING`], a distance from the centre
+    /// within [`ITERATION_RADII`] (in units of a) and from the axis above
+    /// [`ITERATION_MIN_AXIS_DISTANCE`] a (false for NaN). The domain its tests sweep.
+    #[inline]
+    fn iterates_at(&self, r: &Vector3<f64>) -> bool {
+        let p2 = r.x * r.x + r.y * r.y;
+        let r2 = p2 + r.z * r.z;
+        let a2 = self.a * self.a;
+        let [inner, outer] = ITERATION_RADII;
+        self.f > 0.0
+            && self.f <= ITERATION_MAX_FLATTENING
+            && p2 > ITERATION_MIN_AXIS_DISTANCE * ITERATION_MIN_AXIS_DISTANCE * a2
+            && r2 >= inner * inner * a2
+            && r2 <= outer * outer * a2
+    }
+
+    /// [`Ellipsoid::geodetic_and_trig`] where [`Ellipsoid::iterates_at`] holds: the latitude
+    /// equation solved for the tangent T of the parametric latitude,
+    /// `g(T) = P T - (1 - f) Z - e^2 T / sqrt(1 + T^2) = 0` (P = p / a, Z = |z| / a), by one
+    /// Halley step from T0 = Z / ((1 - f) P) (exact on the surface) in Fukushima's (2006)
+    /// division-free form, then one Newton step, T kept as a ratio S / C throughout: a chain
+    /// of four square roots and one division (Vermeille's has five roots, a cube root and
+    /// five divisions). One Halley step alone is at round-off only within some 30 km of the
+    /// surface (1e-15 at 100 km, 4e-13 at 1000 km); the Newton step after it brings the
+    /// latitude's sine and cosine to within 4e-16 of those of the exact latitude from 0.85 a
+    /// to 32 a (tests; measured 3.3e-16), the height within 4 eps |r| as the closed form's.
+    #[inline]
+    fn geodetic_by_iteration<const ANGLES: bool>(
+        &self,
+        r: &Vector3<f64>,
+    ) -> (Geodetic, Option<(f64, f64)>, f64) {
+        let e2 = self.e2();
+        let ec = 1.0 - self.f;
+        let p = (r.x * r.x + r.y * r.y).sqrt();
+        let z_abs = r.z.abs();
+        let inv_a = 1.0 / self.a;
+        let big_p = p * inv_a;
+        // Halley: g, g' and g'' at T0 = S0 / C0 with S0 = Z, C0 = (1 - f) P, where
+        // P S0 - (1 - f) Z C0 = e^2 P Z.
+        let s0 = z_abs * inv_a;
+        let c0 = ec * big_p;
+        let a0 = (s0 * s0 + c0 * c0).sqrt();
+        let a0_cubed = a0 * a0 * a0;
+        let d0 = ec * s0 * a0_cubed + e2 * s0 * s0 * s0;
+        let f0 = big_p * a0_cubed - e2 * c0 * c0 * c0;
+        let b0 = 1.5 * e2 * e2 * s0 * s0 * c0 * c0 * big_p * (a0 - ec);
+        let s1 = d0 * f0 - b0 * s0;
+        let c1 = f0 * f0 - b0 * c0;
+        // Newton: T - g / g' = (S G' - G A^2) / (C G') with G = g C A, G' = g' A^3.
+        let a1_squared = s1 * s1 + c1 * c1;
+        let a1 = a1_squared.sqrt();
+        let g = (big_p * s1 - ec * s0 * c1) * a1 - e2 * s1 * c1;
+        let g_prime = big_p * a1_squared * a1 - e2 * c1 * c1 * c1;
+        let s2 = s1 * g_prime - g * a1_squared;
+        // tan(latitude) = T / (1 - f) = s2 / ((1 - f) c2).
+        let c2 = ec * c1 * g_prime;
+        let norm = (s2 * s2 + c2 * c2).sqrt();
+        let inv_norm = 1.0 / norm;
+        let (sin_lat, cos_lat) = (s2 * inv_norm, c2 * inv_norm);
+        // h = p cos + |z| sin - a sqrt(1 - e^2 sin^2), the root over norm^2.
+        let w = (c2 * c2 + ec * ec * s2 * s2).sqrt();
+        let height = (p * c2 + z_abs * s2 - self.a * w) * inv_norm;
+        let sin_lat = if r.z < 0.0 { -sin_lat } else { sin_lat };
+        let latitude = if ANGLES {
+            sin_lat.atan2(cos_lat)
+        } else {
+            f64::NAN
+        };
+        let longitude = if ANGLES { r.y.atan2(r.x) } else { f64::NAN };
+        (
+            Geodetic {
+                latitude,
+                longitude,
+                height,
+            },
+            Some((sin_lat, cos_lat)),
+            r.x.hypot(r.y),
+        )
+    }
+
+    /// [`Ellipsoid::geodetic_and_trig`] by Vermeille's closed form (everywhere).
+    #[inline]
+    fn geodetic_closed_form<const ANGLES: bool>(
         &self,
         r: &Vector3<f64>,
     ) -> (Geodetic, Option<(f64, f64)>, f64) {
@@ -410,6 +517,105 @@ mod tests {
             }
         }
         println!("worst dh {worst_h:.2} eps |r|, dlat {worst_lat:e} rad, dC {worst_c:e}");
+    }
+
+    /// The iteration (Halley, then Newton) over its whole domain, on WGS-84 and on a flatter
+    /// ellipsoid at its flattening bound: round trips from geodetic coordinates whose ECEF
+    /// positions lie from 0.85 a to 32 a (-900 km to 1.9e8 m; -850 km for f = 0.01), every
+    /// 0.1 deg of latitude with the poles, 1e-7 deg from them (p = 1 cm) and the equator.
+    /// Bounds as the closed form's round trip above: height within 4 eps |r| (the position is
+    /// known to an ulp of |r|; measured 3.3 eps |r|), latitude within 1e-15 rad, the NED
+    /// rotation within 4e-16 of the angles' (measured 3.3e-16); the latitude's sine and
+    /// cosine within 4e-16 of sin_cos of the latitude (measured 3.3e-16, the closed form's
+    /// 2.2e-16 on WGS-84), the heights of both forms within 6 eps |r| of each other (each
+    /// within 4 of the truth; measured 3.0 apart).
+    #[test]
+    fn iteration_is_at_round_off_over_its_domain() {
+        for (e, deepest) in [
+            (WGS84, -9.0e5),
+            (
+                Ellipsoid {
+                    a: 6.4e6,
+                    f: ITERATION_MAX_FLATTENING,
+                },
+                -8.5e5,
+            ),
+        ] {
+            let mut heights: Vec<f64> = vec![deepest, -1.0e4, -1e-3, 0.0, 1e-3, 4.0e5, 1.9e8];
+            heights
+                .extend((0..=36).map(|i| deepest + (1.9e8 - deepest) * (i as f64 / 36.0).powi(3)));
+            let mut lats_deg: Vec<f64> = (0..=1800).map(|i| -90.0 + 0.1 * i as f64).collect();
+            lats_deg.extend([-89.999_999_9, 89.999_999_9, 1e-9, -1e-9]);
+            let (mut worst_h, mut worst_lat, mut worst_c, mut worst_trig, mut worst_dh) =
+                (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+            let mut worst_trig_cf = 0.0_f64;
+            for &lat_deg in &lats_deg {
+                for lon_deg in [-180.0_f64, 0.0, 37.5] {
+                    for &h in &heights {
+                        let (lat, lon) = (lat_deg.to_radians(), lon_deg.to_radians());
+                        let r = e.geodetic_to_ecef(lat, lon, h);
+                        if lat_deg.abs() < 90.0 {
+                            assert!(e.iterates_at(&r), "lat {lat_deg} h {h}: outside the domain");
+                        }
+                        let (g, c) = e.ecef_to_geodetic_ned(&r);
+                        let eps_r = f64::EPSILON * r.norm();
+                        let dh = (g.height - h).abs() / eps_r;
+                        let dlat = (g.latitude - lat).abs();
+                        let dc = (c - dcm_ned_from_ecef(g.latitude, g.longitude)).amax();
+                        assert!(dh < 4.0, "lat {lat_deg} h {h}: dh {dh} eps |r|");
+                        assert!(dlat < 1e-15, "lat {lat_deg} h {h}: dlat {dlat:e}");
+                        assert!(dc < 4e-16, "lat {lat_deg} lon {lon_deg} h {h}: dC {dc:e}");
+                        let (it, it_trig, _) = e.geodetic_by_iteration::<true>(&r);
+                        let (cf, cf_trig, _) = e.geodetic_closed_form::<true>(&r);
+                        let truth = lat.sin_cos();
+                        let off = |t: Option<(f64, f64)>| {
+                            let (s, c) = t.unwrap();
+                            (s - truth.0).abs().max((c - truth.1).abs())
+                        };
+                        let (dtrig, dtrig_cf) = (off(it_trig), off(cf_trig));
+                        let dh_forms = (it.height - cf.height).abs() / eps_r;
+                        assert!(dtrig < 4e-16, "lat {lat_deg} h {h}: trig {dtrig:e}");
+                        assert!(dh_forms < 6.0, "lat {lat_deg} h {h}: {dh_forms} eps |r|");
+                        worst_trig_cf = worst_trig_cf.max(dtrig_cf);
+                        worst_h = worst_h.max(dh);
+                        worst_lat = worst_lat.max(dlat);
+                        worst_c = worst_c.max(dc);
+                        worst_trig = worst_trig.max(dtrig);
+                        worst_dh = worst_dh.max(dh_forms);
+                    }
+                }
+            }
+            println!(
+                "f {}: worst dh {worst_h:.2} eps |r|, dlat {worst_lat:e} rad, dC {worst_c:e}; \
+                 sine and cosine {worst_trig:e} from sin_cos of the latitude (the closed \
+                 form's {worst_trig_cf:e}); heights {worst_dh:.2} eps |r| apart",
+                e.f
+            );
+        }
+    }
+
+    /// The iteration's domain: not for NaN, spheres, flatter ellipsoids, near the axis, or
+    /// beyond its radii, where the closed form converts.
+    #[test]
+    fn iteration_domain_bounds() {
+        let e = WGS84;
+        let at = |x: f64, y: f64, z: f64| e.iterates_at(&Vector3::new(x, y, z));
+        assert!(at(e.a, 0.0, 0.0));
+        assert!(at(0.0, 0.0 + 1e-8 * e.a, e.b()));
+        assert!(!at(0.0, 1e-10 * e.a, e.b()));
+        assert!(!at(0.0, 0.0, e.b()));
+        assert!(!at(0.84 * e.a, 0.0, 0.0));
+        assert!(at(0.86 * e.a, 0.0, 0.0));
+        assert!(at(31.9 * e.a, 0.0, 0.0));
+        assert!(!at(32.1 * e.a, 0.0, 0.0));
+        assert!(!at(f64::NAN, 0.0, e.b()));
+        let r = Vector3::new(e.a, 0.0, 1.0e5);
+        assert!(!Ellipsoid::sphere(e.a).iterates_at(&r));
+        let flatter = Ellipsoid {
+            a: e.a,
+            f: 1.01 * ITERATION_MAX_FLATTENING,
+        };
+        assert!(!flatter.iterates_at(&r));
     }
 
     /// The NED rotation on the axis (cos of the latitude exactly 0 there, where sin_cos of the
