@@ -158,7 +158,7 @@ impl Schedule {
             .map(|(&n, _)| n)
             .collect();
         let checked = called_instances(&nodes);
-        let ops = passes.ops(body, plan, &nodes, None, &self.input_at);
+        let ops = passes.ops(body, plan, &self.slots, &nodes, None, &self.input_at);
         passes.cones.push(Cone {
             slots: slots.to_vec(),
             ops,
@@ -236,6 +236,10 @@ struct CallOp {
     node_stage: u32,
     /// Where its store indices start in [`PhasePasses::gather`].
     gather_at: u32,
+    /// The input-buffer positions `gather_from..gather_from + gather_len` it gathers outside
+    /// [`Pass::Initialise`] (which gathers the whole buffer): [`gather_range`].
+    gather_from: u32,
+    gather_len: u32,
     /// Where its input buffer starts in the evaluator's input arena.
     input_at: u32,
     n_inputs: u32,
@@ -244,6 +248,69 @@ struct CallOp {
     n_states: u32,
     /// Offset of its states in the state vector.
     y_offset: u32,
+}
+
+/// The input-buffer positions the call `nodes[k]` (instance `i` at stage `stage`) gathers
+/// outside `initialise`: the smallest range holding the inputs it may read (the ports of its
+/// stage and earlier, not those read only by `initialise`) but those an earlier call of the
+/// same instance in `nodes` gathered whose sources no node between the two calls writes (the
+/// buffer still holds them: a two-stage model's stage-0 inputs are not copied again for its
+/// stage-1 call, nor its stage-1 inputs for its stage-0 call, when its ports of each stage
+/// are contiguous). Positions inside the range it need not gather are gathered anyway, from
+/// the store as it is, as every position was before.
+fn gather_range(
+    body: &Body,
+    plan: &PhasePlan,
+    slots: &SlotKinds,
+    nodes: &[Node],
+    k: usize,
+) -> Range<usize> {
+    let Node::Call(i, _) = nodes[k] else {
+        return 0..0;
+    };
+    let l = &body.layouts[i];
+    let wanted = |node_stage: u32| {
+        let mut w = vec![false; l.n_inputs];
+        for port in l
+            .inputs
+            .iter()
+            .filter(|p| !p.initial && p.stage <= node_stage)
+        {
+            w[port.offset..port.offset + port.size].fill(true);
+        }
+        w
+    };
+    // Per position: the index in `nodes` of the last earlier call that gathered it.
+    let mut gathered_at: Vec<Option<usize>> = vec![None; l.n_inputs];
+    let mut gather_now = vec![false; l.n_inputs];
+    for (j, node) in nodes.iter().enumerate().take(k + 1) {
+        let Node::Call(jj, s) = *node else { continue };
+        if jj != i {
+            continue;
+        }
+        for (pos, want) in wanted(s).into_iter().enumerate() {
+            if !want {
+                continue;
+            }
+            let src = plan.gather[i][pos] as usize;
+            let fresh = gathered_at[pos].is_some_and(|at| {
+                !slots.writer[src].is_some_and(|w| nodes[at + 1..j].contains(&w))
+            });
+            if !fresh {
+                gathered_at[pos] = Some(j);
+                if j == k {
+                    gather_now[pos] = true;
+                }
+            }
+        }
+    }
+    match (
+        gather_now.iter().position(|&g| g),
+        gather_now.iter().rposition(|&g| g),
+    ) {
+        (Some(first), Some(last)) => first..last + 1,
+        _ => 0..0,
+    }
 }
 
 /// The instances a pass checks for finiteness, and the store and derivative ranges of their
@@ -411,26 +478,31 @@ impl PhasePasses {
             ops_rest: Vec::new(),
             ops_constants: Vec::new(),
         };
-        passes.ops_all = passes.ops(body, plan, &passes.all, None, input_at);
-        passes.ops_derivatives = passes.ops(body, plan, &passes.derivatives, None, input_at);
+        let (all, derivatives) = (passes.all.clone(), passes.derivatives.clone());
+        let (rest, constants) = (passes.rest.clone(), passes.constants.clone());
+        let trial_stages = passes.trial_stages.clone();
+        passes.ops_all = passes.ops(body, plan, slots, &all, None, input_at);
+        passes.ops_derivatives = passes.ops(body, plan, slots, &derivatives, None, input_at);
         passes.ops_trial = passes.ops(
             body,
             plan,
-            &passes.derivatives,
-            Some(&passes.trial_stages),
+            slots,
+            &derivatives,
+            Some(&trial_stages),
             input_at,
         );
-        passes.ops_rest = passes.ops(body, plan, &passes.rest, None, input_at);
-        passes.ops_constants = passes.ops(body, plan, &passes.constants, None, input_at);
+        passes.ops_rest = passes.ops(body, plan, slots, &rest, None, input_at);
+        passes.ops_constants = passes.ops(body, plan, slots, &constants, None, input_at);
         passes
     }
 
     /// The ops of `nodes`, with the stages `stages` passed to the models where given (one per
     /// node) and each call's own stage otherwise.
     fn ops(
-        &self,
+        &mut self,
         body: &Body,
         plan: &PhasePlan,
+        slots: &SlotKinds,
         nodes: &[Node],
         stages: Option<&[u32]>,
         input_at: &[u32],
@@ -443,13 +515,18 @@ impl PhasePasses {
                 Node::Call(i, stage) => {
                     let l = &body.layouts[i];
                     // The call loop reads `n_inputs` indices of the list (empty for
-                    // instances the phase disables, which no pass calls).
+                    // instances the phase disables, which no pass calls), and the gathered
+                    // range within them.
                     assert_eq!(plan.gather[i].len(), l.n_inputs, "instance `{}`", l.name);
+                    let range = gather_range(body, plan, slots, nodes, k);
+                    assert!(range.end <= l.n_inputs, "instance `{}`", l.name);
                     Op::Call(CallOp {
                         instance: u32_of(i),
                         stage: stages.map_or(stage, |s| s[k]),
                         node_stage: stage,
                         gather_at: self.gather_at[i],
+                        gather_from: u32_of(range.start),
+                        gather_len: u32_of(range.len()),
                         input_at: input_at[i],
                         n_inputs: u32_of(l.n_inputs),
                         state_slot: u32_of(l.state_slot),
@@ -805,7 +882,12 @@ impl Evaluator {
             let n_inputs = c.n_inputs as usize;
             let buf = &mut self.inputs[c.input_at as usize..][..n_inputs];
             let from = &passes.gather[c.gather_at as usize..][..n_inputs];
-            gather(buf, &self.store, from);
+            if initialise {
+                gather(buf, &self.store, from);
+            } else {
+                let (at, len) = (c.gather_from as usize, c.gather_len as usize);
+                gather(&mut buf[at..][..len], &self.store, &from[at..][..len]);
+            }
             if c.node_stage == 0 && initialise && !self.initialised[i] {
                 self.initialised[i] = true;
                 let l = &self.body.layouts[i];
@@ -1077,6 +1159,103 @@ fn all_finite(values: &[f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::just_before;
+
+    /// The first body of a flight model of the repository, wired with the model crates linked.
+    fn wired(relative: &str) -> super::Evaluator {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let flight = crate::config::load(&root.join(relative)).expect("flight model");
+        let mut registry = crate::loader::Registry::new();
+        for lib in [
+            &rts_environment::LIBRARY,
+            &rts_mass::LIBRARY,
+            &rts_aerodynamics::LIBRARY,
+            &rts_dynamics::LIBRARY,
+            &rts_auxiliary::LIBRARY,
+            &rts_propulsion::LIBRARY,
+        ] {
+            registry.push(crate::loader::LoadedLibrary::linked(lib));
+        }
+        let prepared = crate::run::prepare(flight, registry).expect("wiring");
+        let (body, _) = prepared.bodies.into_iter().next().expect("a body");
+        super::Evaluator::new(body)
+    }
+
+    /// The input-buffer positions `range` covers.
+    fn positions(range: std::ops::Range<usize>) -> Vec<usize> {
+        range.collect()
+    }
+
+    /// In both phases of VSB-30's first body (the rail, the first burn), every call of the
+    /// derivative pass gathers exactly the inputs of its own stage (contiguous in these
+    /// models, so the gathered range is exactly them): a two-stage model's
+    /// stage-1 inputs not at its stage-0 call, its stage-0 inputs not again at its stage-1
+    /// call, and no input read only by `initialise`. If a node between the two calls wrote
+    /// the source of a stage-0 input (it cannot in a wired order: the ordering puts its writer
+    /// before the stage-0 call), the stage-1 call would gather that position again.
+    #[test]
+    fn calls_gather_the_inputs_of_their_stage_once_per_pass() {
+        use super::{gather_range, Node};
+        let ev = wired("flight-models/vsb30/vsb30.json");
+        let body = &ev.body;
+        let slots = &ev.schedule.slots;
+        let mut two_stage = 0;
+        for (plan, passes) in body.phases.iter().zip(&ev.schedule.passes) {
+            let nodes = &passes.derivatives;
+            for (k, node) in nodes.iter().enumerate() {
+                let Node::Call(i, stage) = *node else {
+                    continue;
+                };
+                let l = &body.layouts[i];
+                let earlier = nodes[..k]
+                    .iter()
+                    .filter_map(|n| match *n {
+                        Node::Call(j, s) if j == i => Some(s),
+                        _ => None,
+                    })
+                    .max();
+                let mut want: Vec<usize> = l
+                    .inputs
+                    .iter()
+                    .filter(|p| !p.initial && p.stage <= stage)
+                    .filter(|p| earlier.is_none_or(|e| p.stage > e))
+                    .flat_map(|p| p.offset..p.offset + p.size)
+                    .collect();
+                want.sort_unstable();
+                let got = positions(gather_range(body, plan, slots, nodes, k));
+                assert_eq!(got, want, "{} at stage {stage}", l.name);
+                if earlier.is_none() {
+                    continue;
+                }
+                two_stage += 1;
+                // A node between the two calls said to write a stage-0 input's source (in
+                // the wired bodies those are states and host variables, which no node
+                // writes): the stage-1 call gathers that position again.
+                let p0 = l
+                    .inputs
+                    .iter()
+                    .find(|p| !p.initial && p.stage == 0)
+                    .expect("a stage-0 input");
+                let first = nodes.iter().position(|n| *n == Node::Call(i, 0)).unwrap();
+                assert!(first + 1 < k, "{}: no node between its calls", l.name);
+                let mut writer = slots.writer.clone();
+                writer[plan.gather[i][p0.offset] as usize] = Some(nodes[first + 1]);
+                let rewired = super::SlotKinds {
+                    fixed: slots.fixed.clone(),
+                    writer,
+                };
+                let regathered = positions(gather_range(body, plan, &rewired, nodes, k));
+                assert!(
+                    regathered.contains(&p0.offset),
+                    "{}: {regathered:?}",
+                    l.name
+                );
+            }
+        }
+        assert!(
+            two_stage >= 2,
+            "rail and motion are called twice in their phases"
+        );
+    }
 
     #[test]
     fn all_finite_tells_every_non_finite_value_from_every_finite_one() {
