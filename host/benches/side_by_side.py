@@ -10,8 +10,8 @@ rounds (default 8) so that both sides see the same machine states:
   (full, derivative and trial-stage evaluation, dynamic and static, ns; a base without the
   trial-stage figure is compared on its derivative evaluation) and the in-memory flight (ms);
 - for each --flight model (default: each revision's own validation/rocketpy/matched.json
-  without its h_max, rows every 1 s, at --rtol (default 1e-3, where validation/rocketpy/
-  timing.py times it)): its in-memory flight (us, RTS_BENCH_TIME_MODEL).
+  without its h_max, rows every 1 s, at --rtol (default 1e-2, where validation/rocketpy/
+  timing.py times it since round 8)): its in-memory flight (us, RTS_BENCH_TIME_MODEL).
 Prints per side the minimum and the median over the rounds of each figure (each round's
 figure is itself the bench's median), and the ratio this / base. Noise only ever adds time,
 so the minima are the steadiest comparison; the medians show the spread.
@@ -137,7 +137,7 @@ def main():
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--case", action="append", help="bench case filter (repeatable)")
     ap.add_argument("--flight", action="append", help="flight model for RTS_BENCH_TIME_MODEL")
-    ap.add_argument("--rtol", default="1e-3", help="rtol of the --flight models")
+    ap.add_argument("--rtol", default="1e-2", help="rtol of the --flight models (timing.py's choice)")
     ap.add_argument("--interval", default="1.0", help="row interval of the --flight models, s")
     args = ap.parse_args()
     cases = args.case or ["vsb30", "case06"]

@@ -749,6 +749,28 @@ mod tests {
         assert!(err.contains("unknown variant `near`"), "{err}");
     }
 
+    /// Numbers parse to the nearest double, as Rust's own parser gives them (serde_json's
+    /// `float_roundtrip`): without it 195.36363576470478 (NESC case 17's end of sustain in
+    /// its summary) parses an ulp high. Regression: a test read that event time back from
+    /// summary.json an ulp after the CSV's row at it.
+    #[test]
+    fn numbers_parse_to_the_nearest_double() {
+        let text = "195.36363576470478";
+        let want: f64 = text.parse().unwrap();
+        let m = parse(
+            Path::new("t.json"),
+            &MINIMAL.replace(r#""time": 1.0"#, &format!(r#""time": {text}"#)),
+        )
+        .unwrap();
+        let got = match &m.model.phases[0].until {
+            Condition::Time { time } => *time,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(got.to_bits(), want.to_bits());
+        let value: f64 = serde_json::from_str(text).unwrap();
+        assert_eq!(value.to_bits(), want.to_bits());
+    }
+
     #[test]
     fn malformed_json_names_file_line_and_column() {
         let err = parse(Path::new("bad.json"), "{\n  \"name\": \"x\",\n  oops\n}").unwrap_err();
