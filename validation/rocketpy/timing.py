@@ -29,10 +29,13 @@ Times:
   fly, write the CSV at 1 ms and the summary) is timed too.
 - RocketPy: `Flight(...)` (the integration to apogee; the rocket and environment are built
   before), median of the repetitions.
-Both run one after the other in this one process run: RocketPy's repetitions first, then
-rts's for at least as long a time (so at least as many as RocketPy's, and as many more as
-fit: this VM's speed changes in spells of tens of milliseconds, which 51 flights of rts
-(~10 ms) would sample only one or two of, where RocketPy's (~1.5 s) average over many).
+Both run in this one process run, in --blocks alternating blocks (default 8): a block of
+RocketPy's repetitions, then rts's for at least as long a time (so at least as many, and as
+many more as fit), and again: this VM's speed changes in spells of tens of milliseconds to
+seconds, which two tools timed one after the other sample differently (95x and 332x in two
+runs of the earlier layout, RocketPy's repetitions all first). The ratio printed is the
+median over the block pairs of the ratio of their medians (the ratio of the medians over all
+flights beside it).
 """
 
 import argparse
@@ -96,6 +99,7 @@ def rts_flight(exe, rtol, repeats):
         "load": d["load_and_wire_median_s"],
         "steps": body["stats"]["steps"],
         "evaluations": body["stats"]["evaluations"],
+        "times": d["times_s"],
     }
 
 
@@ -130,12 +134,14 @@ def rocketpy_flight(env, rtol, repeats):
         apogee = float(flight.apogee - env.elevation)
         steps = len(flight.solution)
     return {"apogee": apogee, "time": statistics.median(times), "steps": steps,
-            "span": time.perf_counter() - start}
+            "span": time.perf_counter() - start, "times": times}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed runs per figure")
+    ap.add_argument("--repeats", type=int, default=5, help="timed RocketPy flights in all")
+    ap.add_argument("--blocks", type=int, default=8,
+                    help="alternating blocks the RocketPy flights are split into")
     args = ap.parse_args()
     global TIMED_MODEL
     TIMED_MODEL = timed_model()
@@ -182,27 +188,44 @@ def main():
                     if x["apogee"] > 1.0 and abs(x["apogee"] - rpy_ref) < ACCURACY)
 
     # ------------------------------------------------------ timed, side by side
-    # RocketPy first; then rts repeated for at least as long (its flights are ~200 times
-    # shorter, and this VM's speed changes in spells of tens of milliseconds: 51 rts flights
-    # would sample one or two spells where RocketPy's 51 average over many).
-    rpy = rocketpy_flight(env, rpy_rtol, args.repeats)
+    # In alternating blocks: a block of RocketPy's flights, then rts's repeated for at least
+    # as long, --blocks times. Its flights are ~200 times shorter and this VM's speed changes
+    # in spells of tens of milliseconds to seconds: timed one after the other, the two tools
+    # may sample different spells (one run gave 95x, the next 332x); each block pair sees
+    # the machine within a fraction of a second. The ratio is the median over the pairs of
+    # the ratio of their medians; the medians over all flights of each tool are printed too.
     probe = rts_flight(exe, rts_rtol, 5)
-    rts_repeats = max(args.repeats,
-                      math.ceil(rpy["span"] / (probe["time"] + probe["load"])))
-    rts = rts_flight(exe, rts_rtol, rts_repeats)
-    print(f"\nTimed (medians; RocketPy {args.repeats} runs over {rpy['span']:.1f} s, then rts "
-          f"{rts_repeats} runs over at least as long), one after the other:")
+    per_block = max(1, math.ceil(args.repeats / args.blocks))
+    rpy_times, rts_times, pair_ratios = [], [], []
+    rpy = rts = None
+    span = 0.0
+    for _ in range(args.blocks):
+        rpy = rocketpy_flight(env, rpy_rtol, per_block)
+        span += rpy["span"]
+        n = max(per_block, math.ceil(rpy["span"] / (probe["time"] + probe["load"])))
+        rts = rts_flight(exe, rts_rtol, n)
+        rpy_times += rpy["times"]
+        rts_times += rts["times"]
+        pair_ratios.append(rpy["time"] / rts["time"])
+    rpy_median = statistics.median(rpy_times)
+    rts_median = statistics.median(rts_times)
+    print(f"\nTimed (medians; {args.blocks} alternating blocks of {per_block} RocketPy flights "
+          f"and rts flights for at least as long: {len(rpy_times)} RocketPy flights over "
+          f"{span:.1f} s, {len(rts_times)} rts flights):")
     proc = rts_process(args.repeats)
-    ratio = rpy["time"] / rts["time"]
+    ratio = statistics.median(pair_ratios)
     print(f"  rts      rtol {rts_rtol:g}: apogee {rts['apogee']:.4f} m "
           f"({rts['apogee'] - ref['apogee']:+.4f} m from converged), {rts['steps']} steps, "
-          f"flight {rts['time'] * 1e3:.3f} ms (load and wire {rts['load'] * 1e3:.1f} ms apart)")
+          f"flight {rts_median * 1e3:.3f} ms (load and wire {rts['load'] * 1e3:.1f} ms apart)")
     print(f"  RocketPy rtol {rpy_rtol:g}: apogee {rpy['apogee']:.4f} m "
           f"({rpy['apogee'] - rpy_ref:+.4f} m from converged), {rpy['steps']} solution rows, "
-          f"flight {rpy['time'] * 1e3:.1f} ms")
-    print(f"  ratio RocketPy / rts (flight): {ratio:.0f}x")
+          f"flight {rpy_median * 1e3:.1f} ms")
+    print(f"  ratio RocketPy / rts (flight), per block pair: "
+          f"{', '.join(f'{r:.0f}x' for r in pair_ratios)}")
+    print(f"  ratio RocketPy / rts (flight): {ratio:.0f}x (median of the pairs; "
+          f"{rpy_median / rts_median:.0f}x of the medians over all flights)")
     print(f"  whole `rts run` process (load, wire, fly, CSV at 1 ms, summary): "
-          f"{proc * 1e3:.1f} ms; ratio RocketPy flight / rts process: {rpy['time'] / proc:.1f}x")
+          f"{proc * 1e3:.1f} ms; ratio RocketPy flight / rts process: {rpy_median / proc:.1f}x")
     print(f"  converged apogees: rts {ref['apogee']:.4f} m, RocketPy {rpy_ref:.4f} m "
           f"(difference {ref['apogee'] - rpy_ref:+.3f} m: modelling, see README.md)")
 
