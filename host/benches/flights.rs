@@ -1072,7 +1072,10 @@ fn plugin_allocations(dir: &Path) -> Result<()> {
 /// `RTS_BENCH_INTERVAL`: with that output interval), `repeats` times, and print one JSON line:
 /// the median and all flight times (s, from t = 0 to the last row and the summary, loading
 /// and wiring and the teardown after excluded), load-and-wire time, integrator work, and the final states and extrema of every
-/// body (`validation/rocketpy/timing.py` reads it).
+/// body (`validation/rocketpy/timing.py` reads it). Each flight is parsed, loaded and wired
+/// anew; with `RTS_BENCH_LIBRARIES_ONCE` set the libraries are loaded once and each flight
+/// parsed and wired anew with them, as `rts mc` flies its runs (the load-and-wire time is then
+/// the parse and wiring alone).
 fn time_model(dir: &Path, model: &str, repeats: usize) -> Result<()> {
     let bench = Bench {
         root: workspace_root(),
@@ -1093,9 +1096,18 @@ fn time_model(dir: &Path, model: &str, repeats: usize) -> Result<()> {
         ),
         Err(_) => None,
     };
+    let loaded = if std::env::var_os("RTS_BENCH_LIBRARIES_ONCE").is_some() {
+        let flight = bench.flight(model)?;
+        Some(bench.registry(&flight, Linking::Dynamic)?)
+    } else {
+        None
+    };
     let prepared = || -> Result<(Prepared, f64)> {
         let t0 = Instant::now();
-        let mut p = bench.prepared(model, Linking::Dynamic)?;
+        let mut p = match &loaded {
+            Some(registry) => prepare(bench.flight(model)?, registry.clone())?,
+            None => bench.prepared(model, Linking::Dynamic)?,
+        };
         let load = t0.elapsed().as_secs_f64();
         if let Some(r) = rtol {
             p = with_tolerance(p, r, true);

@@ -24,7 +24,11 @@ Times:
 - rts: the flight in memory in-process (`run::run_in_memory`, from t = 0 to the apogee event,
   loading and wiring excluded and reported apart), through the plugin libraries, median of
   the repetitions, measured by the bench binary (`RTS_BENCH_TIME_MODEL`, host/benches/
-  flights.rs); output rows every 1 s (the flight model's 1 ms rows are for compare.py's
+  flights.rs); the libraries are loaded once and every flight parsed and wired anew with them
+  (`RTS_BENCH_LIBRARIES_ONCE`), as `rts mc` flies its runs and as RocketPy's repetitions
+  build the rocket anew with one environment; the same with the libraries loaded again
+  before every flight is printed too (their loading, ABI checks included, leaves the caches
+  cold for the flight after it: ~9 % slower); output rows every 1 s (the flight model's 1 ms rows are for compare.py's
   maximum-speed fit, not part of the integration). The whole `rts run` process (load, wire,
   fly, write the CSV at 1 ms and the summary) is timed too.
 - RocketPy: `Flight(...)` (the integration to apogee; the rocket and environment are built
@@ -84,9 +88,16 @@ def timed_model():
     return path
 
 
-def rts_flight(exe, rtol, repeats):
+def rts_flight(exe, rtol, repeats, libraries_once=True):
+    """rts's flights through the bench binary: with `libraries_once` the plugin libraries are
+    loaded once and every flight parsed and wired anew (as `rts mc` flies its runs), else
+    every flight loads them again too."""
     env = dict(os.environ, RTS_BENCH_TIME_MODEL=TIMED_MODEL, RTS_BENCH_RTOL=repr(rtol),
                RTS_BENCH_INTERVAL="1.0", RTS_BENCH_REPEATS=str(repeats))
+    if libraries_once:
+        env["RTS_BENCH_LIBRARIES_ONCE"] = "1"
+    else:
+        env.pop("RTS_BENCH_LIBRARIES_ONCE", None)
     res = subprocess.run([exe], cwd=ROOT, env=env, capture_output=True, text=True)
     if res.returncode != 0:
         sys.exit(f"rts bench run failed at rtol {rtol}:\n{res.stderr}")
@@ -197,16 +208,20 @@ def main():
     probe = rts_flight(exe, rts_rtol, 5)
     per_block = max(1, math.ceil(args.repeats / args.blocks))
     rpy_times, rts_times, pair_ratios = [], [], []
-    rpy = rts = None
+    reload_times, reload_ratios = [], []
+    rpy = rts = reload = None
     span = 0.0
     for _ in range(args.blocks):
         rpy = rocketpy_flight(env, rpy_rtol, per_block)
         span += rpy["span"]
         n = max(per_block, math.ceil(rpy["span"] / (probe["time"] + probe["load"])))
         rts = rts_flight(exe, rts_rtol, n)
+        reload = rts_flight(exe, rts_rtol, n, libraries_once=False)
         rpy_times += rpy["times"]
         rts_times += rts["times"]
+        reload_times += reload["times"]
         pair_ratios.append(rpy["time"] / rts["time"])
+        reload_ratios.append(rpy["time"] / reload["time"])
     rpy_median = statistics.median(rpy_times)
     rts_median = statistics.median(rts_times)
     print(f"\nTimed (medians; {args.blocks} alternating blocks of {per_block} RocketPy flights "
@@ -216,7 +231,8 @@ def main():
     ratio = statistics.median(pair_ratios)
     print(f"  rts      rtol {rts_rtol:g}: apogee {rts['apogee']:.4f} m "
           f"({rts['apogee'] - ref['apogee']:+.4f} m from converged), {rts['steps']} steps, "
-          f"flight {rts_median * 1e3:.3f} ms (load and wire {rts['load'] * 1e3:.1f} ms apart)")
+          f"flight {rts_median * 1e3:.3f} ms (libraries loaded once, as `rts mc` flies its "
+          f"runs; parse and wire {rts['load'] * 1e3:.1f} ms apart)")
     print(f"  RocketPy rtol {rpy_rtol:g}: apogee {rpy['apogee']:.4f} m "
           f"({rpy['apogee'] - rpy_ref:+.4f} m from converged), {rpy['steps']} solution rows, "
           f"flight {rpy_median * 1e3:.1f} ms")
@@ -224,6 +240,10 @@ def main():
           f"{', '.join(f'{r:.0f}x' for r in pair_ratios)}")
     print(f"  ratio RocketPy / rts (flight): {ratio:.0f}x (median of the pairs; "
           f"{rpy_median / rts_median:.0f}x of the medians over all flights)")
+    print(f"  rts with the libraries loaded again before every flight (their loading leaves "
+          f"the caches cold): flight {statistics.median(reload_times) * 1e3:.3f} ms, ratio "
+          f"{statistics.median(reload_ratios):.0f}x (load and wire "
+          f"{reload['load'] * 1e3:.1f} ms apart)")
     print(f"  whole `rts run` process (load, wire, fly, CSV at 1 ms, summary): "
           f"{proc * 1e3:.1f} ms; ratio RocketPy flight / rts process: {rpy_median / proc:.1f}x")
     print(f"  converged apogees: rts {ref['apogee']:.4f} m, RocketPy {rpy_ref:.4f} m "
