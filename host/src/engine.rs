@@ -478,28 +478,25 @@ impl PhasePasses {
             ops_rest: Vec::new(),
             ops_constants: Vec::new(),
         };
-        let (all, derivatives) = (passes.all.clone(), passes.derivatives.clone());
-        let (rest, constants) = (passes.rest.clone(), passes.constants.clone());
-        let trial_stages = passes.trial_stages.clone();
-        passes.ops_all = passes.ops(body, plan, slots, &all, None, input_at);
-        passes.ops_derivatives = passes.ops(body, plan, slots, &derivatives, None, input_at);
+        passes.ops_all = passes.ops(body, plan, slots, &passes.all, None, input_at);
+        passes.ops_derivatives = passes.ops(body, plan, slots, &passes.derivatives, None, input_at);
         passes.ops_trial = passes.ops(
             body,
             plan,
             slots,
-            &derivatives,
-            Some(&trial_stages),
+            &passes.derivatives,
+            Some(&passes.trial_stages),
             input_at,
         );
-        passes.ops_rest = passes.ops(body, plan, slots, &rest, None, input_at);
-        passes.ops_constants = passes.ops(body, plan, slots, &constants, None, input_at);
+        passes.ops_rest = passes.ops(body, plan, slots, &passes.rest, None, input_at);
+        passes.ops_constants = passes.ops(body, plan, slots, &passes.constants, None, input_at);
         passes
     }
 
     /// The ops of `nodes`, with the stages `stages` passed to the models where given (one per
     /// node) and each call's own stage otherwise.
     fn ops(
-        &mut self,
+        &self,
         body: &Body,
         plan: &PhasePlan,
         slots: &SlotKinds,
