@@ -93,9 +93,12 @@ impl Ellipsoid {
 
     /// Geodetic coordinates of an ECEF position (m).
     ///
-    /// Closed form of Vermeille (2002) with Karney's (GeographicLib `Geocentric`) treatment of
-    /// cancellation, the equatorial plane inside the evolute, spheres and prolate spheroids; no
-    /// iteration. Round-off level (tested: < 1e-14 rad, < 1e-7 m) from the centre to 1e8 m.
+    /// From 0.85 a to 32 a on ellipsoids of flattening up to 0.01 (the Earth's), one Halley and
+    /// one Newton step on the parametric latitude (Fukushima 2006, then Newton);
+    /// elsewhere the closed form of Vermeille (2002) with Karney's (GeographicLib
+    /// `Geocentric`) treatment of cancellation, the equatorial plane inside the evolute,
+    /// spheres and prolate spheroids. Round-off level (tested: < 1e-14 rad, < 1e-7 m) from
+    /// the centre to 1e8 m.
     /// The height is that of the nearest surface point. On the Z axis the longitude is 0; the
     /// centre of an oblate ellipsoid maps to the north pole at height -b. Beyond 2a/epsilon
     /// (~6e22 m for the Earth) the Earth is treated as a point.
