@@ -5,7 +5,7 @@
 use std::ops::Range;
 use std::sync::Arc;
 
-use rts_plugin_api::{Buffers, Declaration, ErrorKind, StepAccepted, TRIAL_CALL};
+use rts_plugin_api::{Buffers, Declaration, ErrorKind, PortRole, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
@@ -350,9 +350,10 @@ impl Checked {
     }
 }
 
-/// [`PhasePasses::trial_stages`] of the derivative pass `nodes` of `plan`. A diagnostic
-/// output read by any instance the state derivatives need keeps its model's calls complete;
-/// without [`PhasePlan::trial_calls`] every call is.
+/// [`PhasePasses::trial_stages`] of the derivative pass `nodes` of `plan`: the calls with
+/// diagnostic outputs or a breakpoint (read by the host at accepted points only) of their
+/// stage are trial calls, unless an instance the state derivatives need reads one of them;
+/// without [`PhasePlan::trial_calls`] every call is complete.
 fn trial_stages(body: &Body, plan: &PhasePlan, nodes: &[Node]) -> Vec<u32> {
     let plain = |node: &Node| match *node {
         Node::Call(_, stage) => stage,
@@ -382,7 +383,11 @@ fn trial_stages(body: &Body, plan: &PhasePlan, nodes: &[Node]) -> Vec<u32> {
                     .iter()
                     .filter(|v| matches!(v.producer, Producer::Output(k) if k == i))
                     .filter(|v| v.stage == stage)
-                    .filter(|v| ports.iter().any(|p| p.name == v.port && p.diagnostic))
+                    .filter(|v| {
+                        ports.iter().any(|p| {
+                            p.name == v.port && (p.diagnostic || p.role == PortRole::Breakpoint)
+                        })
+                    })
                     .peekable();
                 let any = diagnostic.peek().is_some();
                 let unread = diagnostic.all(|v| !read[v.slot..v.slot + v.size].contains(&true));
@@ -1175,6 +1180,21 @@ mod tests {
         let prepared = crate::run::prepare(flight, registry).expect("wiring");
         let (body, _) = prepared.bodies.into_iter().next().expect("a body");
         super::Evaluator::new(body)
+    }
+
+    /// The motor's breakpoint (the next corner of its thrust curve) is read by the host at
+    /// accepted points only: on VSB-30's rail the motor's call is a trial call at the inner
+    /// stages, as the launch models' (diagnostic ECI outputs), while the models without
+    /// diagnostics or breakpoint are complete. tests/stage_models.rs flies VSB-30 bitwise as
+    /// with every model complete at every stage (a stale breakpoint would let steps cross
+    /// the curve's corners).
+    #[test]
+    fn breakpoints_are_left_to_complete_calls() {
+        let ev = wired("flight-models/vsb30/vsb30.json");
+        let told = ev.trial_calls();
+        assert!(told.contains(&"s31"), "{told:?}");
+        assert!(told.contains(&"rail"), "{told:?}");
+        assert!(!told.contains(&"mass"), "{told:?}");
     }
 
     /// The input-buffer positions `range` covers.

@@ -37,7 +37,8 @@ pub enum PortRole {
     /// in time, such as a thrust curve), `+inf` when there is none. The host ends integration
     /// steps there, so that no step spans the kink (a step across one loses the method's
     /// order: the error control rejects and shrinks steps around it). Read at accepted
-    /// points; a value not after the current time is ignored.
+    /// points; a value not after the current time is ignored. At trial calls
+    /// ([`crate::Io::trial`]) the model may leave it unwritten, as a diagnostic output.
     Breakpoint,
 }
 

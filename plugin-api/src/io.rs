@@ -185,8 +185,10 @@ impl<'a> Io<'a> {
 
     /// A trial call: an integrator stage whose point the host will not keep, where no model
     /// the state derivatives need reads this model's diagnostic outputs
-    /// ([`crate::decl::PortSpec::diagnostic_output`]). The model may leave those unwritten (they
-    /// keep their last values); everything else it writes as always.
+    /// ([`crate::decl::PortSpec::diagnostic_output`]) or its breakpoint
+    /// ([`crate::decl::PortRole::Breakpoint`], which the host reads at accepted points only).
+    /// The model may leave those unwritten (they keep their last values); everything else it
+    /// writes as always.
     #[inline]
     pub fn trial(&self) -> bool {
         self.trial

@@ -530,7 +530,9 @@ impl Model for PidAttitude {
     }
 
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        io.set_scalar(self.next_point_out, self.next_point(io.scalar(self.time)));
+        if !io.trial() {
+            io.set_scalar(self.next_point_out, self.next_point(io.scalar(self.time)));
+        }
         match self.mode {
             Mode::Continuous { integral } => {
                 let s = self.sense(&readings!(self, io))?;

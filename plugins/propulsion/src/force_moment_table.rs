@@ -164,8 +164,10 @@ impl Model for ForceMomentTable {
         io.set(self.force_out, &f);
         io.set(self.moment_out, &m);
         io.set_scalar(self.end_out, self.end - tau);
-        let next = self.clock.next_point(&self.corners, io.scalar(self.time));
-        io.set_scalar(self.breakpoint_out, next);
+        if !io.trial() {
+            let next = self.clock.next_point(&self.corners, io.scalar(self.time));
+            io.set_scalar(self.breakpoint_out, next);
+        }
         Ok(())
     }
 }

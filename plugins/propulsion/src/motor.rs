@@ -643,7 +643,8 @@ impl MotorCore {
     }
 
     /// Write the core outputs for thrust along the unit vector `direction` (body): the
-    /// contributions, `mass_flow`, `thrust`, `burnout` and the propellant derivative.
+    /// contributions, `mass_flow`, `thrust`, `burnout` and the propellant derivative, and
+    /// the breakpoint except at trial calls.
     #[inline]
     pub fn write(&self, io: &mut Io<'_>, op: &Operating, direction: [f64; 3]) {
         let t = op.thrust;
@@ -664,7 +665,9 @@ impl MotorCore {
             },
         );
         io.set_derivative_scalar(self.propellant, -op.mass_flow);
-        let next = self.clock.next_point(&self.corners, io.scalar(self.time));
-        io.set_scalar(self.breakpoint_out, next);
+        if !io.trial() {
+            let next = self.clock.next_point(&self.corners, io.scalar(self.time));
+            io.set_scalar(self.breakpoint_out, next);
+        }
     }
 }

@@ -98,8 +98,10 @@ impl Model for SpinMotors {
         let l = self.torque.eval(tau).map_err(|_| before_start(KIND))?;
         io.set(self.moment_out, &[l, 0.0, 0.0]);
         io.set_scalar(self.burnout_out, self.torque.last_x() - tau);
-        let next = self.clock.next_point(self.torque.x(), io.scalar(self.time));
-        io.set_scalar(self.breakpoint_out, next);
+        if !io.trial() {
+            let next = self.clock.next_point(self.torque.x(), io.scalar(self.time));
+            io.set_scalar(self.breakpoint_out, next);
+        }
         Ok(())
     }
 }
