@@ -10,9 +10,13 @@
 //! * **After the last point** the value follows the table's [`AfterEnd`] policy: `Zero` (a
 //!   thrust, flow or torque curve: the device has stopped) or `Hold` (the last value).
 //!
-//! Evaluation ([`Table::eval`], [`VectorTable::eval`]) is a binary search over the abscissae:
-//! no allocation, safe to call in `derivatives`.
+//! Evaluation ([`Table::eval`], [`VectorTable::eval`]) finds the interval of `x` by a binary
+//! search over the abscissae, unless it is the interval of the table's previous evaluation
+//! (along a trajectory it mostly is: the integrator ends its steps at the corners): no
+//! allocation, safe to call in `derivatives`. The interval of a point is unique, so where the
+//! search starts never changes a value.
 
+use std::cell::Cell;
 use std::fmt;
 
 /// What a table returns after its last point.
@@ -44,16 +48,35 @@ impl fmt::Display for TableError {
     }
 }
 
+/// The interval (index of its left point) of a table's previous evaluation, where the next
+/// one looks first. Not part of the table's value: every two hints compare equal.
+#[derive(Clone, Debug, Default)]
+struct LastInterval(Cell<usize>);
+
+impl PartialEq for LastInterval {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 /// The interval containing `x` and the weight of its right end, or `None` after the end.
-/// `x` must satisfy `x >= xs[0]`; `xs` has at least two points.
-fn locate(xs: &[f64], x: f64) -> Option<(usize, f64)> {
+/// `x` must satisfy `x >= xs[0]`; `xs` has at least two points. The interval `last` holds is
+/// taken if it contains `x`, else the binary search's, which `last` then holds.
+fn locate(xs: &[f64], x: f64, last: &LastInterval) -> Option<(usize, f64)> {
     let n = xs.len();
     if x > xs[n - 1] {
         return None;
     }
-    // first index whose abscissa is > x, minus one: xs[i] <= x < xs[i + 1] (clamped to the last
-    // interval at x == x_last).
-    let i = (xs.partition_point(|&v| v <= x) - 1).min(n - 2);
+    // The last index whose abscissa is <= x: xs[i] <= x < xs[i + 1], clamped to the last
+    // interval at x == x_last.
+    let h = last.0.get();
+    let i = if h + 2 <= n && xs[h] <= x && (h + 2 == n || x < xs[h + 1]) {
+        h
+    } else {
+        let i = (xs.partition_point(|&v| v <= x) - 1).min(n - 2);
+        last.0.set(i);
+        i
+    };
     let w = (x - xs[i]) / (xs[i + 1] - xs[i]);
     Some((i, w))
 }
@@ -96,6 +119,7 @@ pub struct Table {
     x: Vec<f64>,
     y: Vec<f64>,
     after_end: AfterEnd,
+    last: LastInterval,
 }
 
 impl Table {
@@ -105,7 +129,12 @@ impl Table {
         if let Some(k) = y.iter().position(|v| !v.is_finite()) {
             return Err(TableError(format!("value {k} is not finite ({})", y[k])));
         }
-        Ok(Table { x, y, after_end })
+        Ok(Table {
+            x,
+            y,
+            after_end,
+            last: LastInterval::default(),
+        })
     }
 
     /// The abscissae.
@@ -138,7 +167,7 @@ impl Table {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x) {
+        Ok(match locate(&self.x, x, &self.last) {
             Some((i, w)) => self.y[i] + w * (self.y[i + 1] - self.y[i]),
             None => match self.after_end {
                 AfterEnd::Zero => 0.0,
@@ -163,7 +192,7 @@ impl Table {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x) {
+        Ok(match locate(&self.x, x, &self.last) {
             Some((i, w)) => (
                 self.y[i] + w * (self.y[i + 1] - self.y[i]),
                 other.y[i] + w * (other.y[i + 1] - other.y[i]),
@@ -206,6 +235,7 @@ pub struct VectorTable {
     x: Vec<f64>,
     y: Vec<[f64; 3]>,
     after_end: AfterEnd,
+    last: LastInterval,
 }
 
 impl VectorTable {
@@ -215,7 +245,12 @@ impl VectorTable {
         if let Some(k) = y.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
             return Err(TableError(format!("value {k} is not finite ({:?})", y[k])));
         }
-        Ok(VectorTable { x, y, after_end })
+        Ok(VectorTable {
+            x,
+            y,
+            after_end,
+            last: LastInterval::default(),
+        })
     }
 
     /// The abscissae.
@@ -238,7 +273,7 @@ impl VectorTable {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x) {
+        Ok(match locate(&self.x, x, &self.last) {
             Some((i, w)) => {
                 let (a, b) = (self.y[i], self.y[i + 1]);
                 [
@@ -285,6 +320,49 @@ mod tests {
         let h = Table::new(vec![0.0, 1.0], vec![1.0, 2.0], AfterEnd::Hold).unwrap();
         assert_eq!(h.eval(5.0), Ok(2.0));
         assert_eq!(h.eval(-0.5), Err(BeforeStart));
+    }
+
+    /// The interval of the previous evaluation is only where the next one looks first: a
+    /// table read at points in every order (forwards, backwards, jumping, on the points and
+    /// right beside them, after the end) gives bit for bit the values of a table that has
+    /// never been evaluated. The values are not exact binary fractions, so an interval
+    /// taken wrongly (or its neighbour's weight) would show.
+    #[test]
+    fn the_previous_interval_never_changes_a_value() {
+        let x = vec![0.0, 0.13, 0.7, 1.9, 2.0, 3.3];
+        let y = vec![0.0, 17.3, 11.1, 9.7, 0.3, 0.0];
+        let z: Vec<[f64; 3]> = y.iter().map(|&v| [v, -v, 0.5 * v]).collect();
+        let fresh = || Table::new(x.clone(), y.clone(), AfterEnd::Hold).unwrap();
+        let fresh_vector = || VectorTable::new(x.clone(), z.clone(), AfterEnd::Hold).unwrap();
+        let mut points = Vec::new();
+        for &p in &x {
+            points.extend([p, p.next_down(), p.next_up(), p + 0.05]);
+        }
+        points.extend([3.4, 1.0, 0.0, 3.3, 0.2]);
+        let mut orders = vec![points.clone()];
+        orders.push(points.iter().rev().copied().collect());
+        let mut shuffled = points.clone();
+        for k in 0..shuffled.len() {
+            shuffled.swap(k, (7 * k + 3) % points.len());
+        }
+        orders.push(shuffled);
+        for order in orders {
+            let (t, v) = (fresh(), fresh_vector());
+            for &p in order.iter().filter(|&&p| p >= 0.0) {
+                let want = fresh().eval(p).unwrap();
+                assert_eq!(t.eval(p).unwrap().to_bits(), want.to_bits(), "x = {p}");
+                let pair = t.eval_pair(&fresh(), p).unwrap();
+                assert_eq!(
+                    (pair.0.to_bits(), pair.1.to_bits()),
+                    (want.to_bits(), want.to_bits())
+                );
+                let want_vector = fresh_vector().eval(p).unwrap();
+                assert_eq!(
+                    v.eval(p).unwrap().map(f64::to_bits),
+                    want_vector.map(f64::to_bits)
+                );
+            }
+        }
     }
 
     /// `eval_pair` is bit for bit two `eval`s (one search instead of two): on the points,
