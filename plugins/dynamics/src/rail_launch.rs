@@ -260,8 +260,14 @@ impl RailLaunch {
         let specific = force / m + Vector3::from(io.vector3(self.inputs.gravitation_ecef))
             - omega.cross(&omega.cross(&r));
         let along = self.s.dot(&specific);
-        let normal = specific - along * self.s - 2.0 * omega.cross(&(v * self.s));
-        let friction = self.friction_coefficient * normal.norm();
+        // Frictionless (the default): no normal force needed. A non-finite normal force comes
+        // from a non-finite specific force or rotation rate, which `along` carries too.
+        let friction = if self.friction_coefficient == 0.0 {
+            0.0
+        } else {
+            let normal = specific - along * self.s - 2.0 * omega.cross(&(v * self.s));
+            self.friction_coefficient * normal.norm()
+        };
         let a = rail_acceleration(d, v, along, friction);
         if !(a.is_finite() && friction.is_finite()) {
             return Err(ModelError::domain(
