@@ -180,12 +180,16 @@ struct LayerBase {
 const HYDROSTATIC_K_M: f64 = G0_M_S2 * M0_KG_MOL / R_STAR_J_MOL_K;
 
 /// Pressure ratio `dh` (m') above the base of a layer of base temperature `t_b` (K) and
-/// gradient `lapse` (K/m').
+/// gradient `lapse` (K/m'): `(t_b / t)^(g0 M0 / (R* lapse))` as `exp` of the exponent times
+/// `ln(t_b / t)`: within 3 eps relative of `powf` (tested; 2 eps measured: the exponent
+/// times the logarithm stays below 2.9 in magnitude in every layer, so the roundings of the
+/// logarithm and of the product move exp's argument by a few eps of it) at about half the
+/// cost.
 fn pressure_ratio(t_b: f64, lapse: f64, dh: f64) -> f64 {
     if lapse == 0.0 {
         (-HYDROSTATIC_K_M * dh / t_b).exp()
     } else {
-        (t_b / (t_b + lapse * dh)).powf(HYDROSTATIC_K_M / lapse)
+        (HYDROSTATIC_K_M / lapse * (t_b / (t_b + lapse * dh)).ln()).exp()
     }
 }
 
@@ -862,6 +866,31 @@ mod tests {
             checked += 1;
         }
         (checked, worst)
+    }
+
+    /// The pressure ratio of the gradient layers (exp of the exponent times the logarithm)
+    /// against `powf` of the same ratio, every 10 m' of every gradient layer to its top
+    /// (86 km geometric for the last): within 3 eps relative (6.7e-16; 4.4e-16 measured
+    /// worst, the bound leaving room for another libm's exp and ln). powf is itself within
+    /// one ulp of the exact power; the standard's tables have 5 to 6 significant digits.
+    #[test]
+    fn gradient_layers_pressure_ratio_is_powf_to_two_ulp() {
+        let top = geopotential_altitude(CLOSED_FORM_MAX_ALTITUDE_M);
+        let mut worst: f64 = 0.0;
+        for layer in (0..7).filter(|&k| LAPSE[k] != 0.0) {
+            let t_b = layer_bases()[layer].temperature_k;
+            let end = H_BASE.get(layer + 1).copied().unwrap_or(top);
+            let mut dh = 0.0;
+            while H_BASE[layer] + dh <= end {
+                let lapse = LAPSE[layer];
+                let want = (t_b / (t_b + lapse * dh)).powf(HYDROSTATIC_K_M / lapse);
+                let got = pressure_ratio(t_b, lapse, dh);
+                worst = worst.max((got - want).abs() / want);
+                dh += 10.0;
+            }
+        }
+        println!("exp-ln pressure ratio against powf: worst relative {worst:e}");
+        assert!(worst <= 3.0 * f64::EPSILON, "{worst:e}");
     }
 
     #[test]
