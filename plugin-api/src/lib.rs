@@ -15,6 +15,7 @@ pub mod io;
 pub mod model;
 mod panic_hook;
 pub mod params;
+pub mod search;
 pub mod testing;
 
 pub use decl::{

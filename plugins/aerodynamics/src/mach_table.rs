@@ -15,9 +15,11 @@
 //!
 //! Construction validates and may allocate (it runs when the instance is created and its errors
 //! name the parameter); evaluation ([`MachTable::eval`], [`MachAlphaTable::eval`]) is a binary
-//! search and a few multiplications, with no allocation, formatting or panics on finite or
+//! search (skipped while the abscissa stays in the interval of the previous evaluation,
+//! [`rts_plugin_api::search`]) and a few multiplications, with no allocation, formatting or panics on finite or
 //! non-finite input, so it is safe in `derivatives`.
 
+use rts_plugin_api::search::{interval, IntervalHint};
 use rts_plugin_api::ModelError;
 
 /// Where an abscissa falls on an axis: the value is `(1 - w) y[lo] + w y[hi]`.
@@ -36,8 +38,9 @@ impl Bracket {
     }
 }
 
-/// Locate `x` on the strictly increasing, non-empty breakpoints `xs`, holding the ends.
-fn bracket(xs: &[f64], x: f64) -> Bracket {
+/// Locate `x` on the strictly increasing, non-empty breakpoints `xs`, holding the ends; inside,
+/// the interval `hint` holds is looked at first ([`rts_plugin_api::search`]).
+fn bracket(xs: &[f64], x: f64, hint: &IntervalHint) -> Bracket {
     let n = xs.len();
     if n == 1 || x.is_nan() || x <= xs[0] {
         return Bracket {
@@ -53,9 +56,9 @@ fn bracket(xs: &[f64], x: f64) -> Bracket {
             w: 0.0,
         };
     }
-    // xs[0] < x < xs[n-1]: the first breakpoint > x has index in 1..n-1.
-    let hi = xs.partition_point(|&b| b <= x);
-    let lo = hi - 1;
+    // xs[0] < x < xs[n-1]: the last breakpoint <= x has index in 0..n-1.
+    let lo = interval(xs, x, hint);
+    let hi = lo + 1;
     Bracket {
         lo,
         hi,
@@ -109,6 +112,7 @@ fn check_values(name: &str, axis: &str, n: usize, values: &[f64]) -> Result<(), 
 pub struct MachTable {
     mach: Vec<f64>,
     values: Vec<f64>,
+    hint: IntervalHint,
 }
 
 impl MachTable {
@@ -120,6 +124,7 @@ impl MachTable {
         Ok(MachTable {
             mach: mach.to_vec(),
             values: values.to_vec(),
+            hint: IntervalHint::default(),
         })
     }
 
@@ -129,6 +134,7 @@ impl MachTable {
         Ok(MachTable {
             mach: mach.to_vec(),
             values: vec![value; mach.len()],
+            hint: IntervalHint::default(),
         })
     }
 
@@ -144,7 +150,7 @@ impl MachTable {
 
     /// The value at Mach `m` (no allocation).
     pub fn eval(&self, m: f64) -> f64 {
-        bracket(&self.mach, m).of(&self.values)
+        bracket(&self.mach, m, &self.hint).of(&self.values)
     }
 }
 
@@ -156,6 +162,7 @@ pub struct MachColumns<const N: usize> {
     mach: Vec<f64>,
     /// `rows[k][i]`: coefficient `i` at `mach[k]`.
     rows: Vec<[f64; N]>,
+    hint: IntervalHint,
 }
 
 impl<const N: usize> MachColumns<N> {
@@ -174,13 +181,17 @@ impl<const N: usize> MachColumns<N> {
         let rows = (0..mach.len())
             .map(|k| std::array::from_fn(|i| tables[i].values[k]))
             .collect();
-        Ok(MachColumns { mach, rows })
+        Ok(MachColumns {
+            mach,
+            rows,
+            hint: IntervalHint::default(),
+        })
     }
 
     /// The value of every coefficient at Mach `m` (no allocation): `tables[i].eval(m)` of the
     /// tables it was built from.
     pub fn eval(&self, m: f64) -> [f64; N] {
-        let b = bracket(&self.mach, m);
+        let b = bracket(&self.mach, m, &self.hint);
         let (lo, hi) = (&self.rows[b.lo], &self.rows[b.hi]);
         std::array::from_fn(|i| (1.0 - b.w) * lo[i] + b.w * hi[i])
     }
@@ -194,6 +205,8 @@ pub struct MachAlphaTable {
     alpha: Vec<f64>,
     /// Row-major: `values[i * alpha.len() + j]` at `(mach[i], alpha[j])`.
     values: Vec<f64>,
+    mach_hint: IntervalHint,
+    alpha_hint: IntervalHint,
 }
 
 impl MachAlphaTable {
@@ -227,6 +240,8 @@ impl MachAlphaTable {
             mach: mach.to_vec(),
             alpha: alpha.to_vec(),
             values,
+            mach_hint: IntervalHint::default(),
+            alpha_hint: IntervalHint::default(),
         })
     }
 
@@ -247,8 +262,8 @@ impl MachAlphaTable {
 
     /// The value at Mach `m` and total angle of attack `alpha` (no allocation).
     pub fn eval(&self, m: f64, alpha: f64) -> f64 {
-        let bm = bracket(&self.mach, m);
-        let ba = bracket(&self.alpha, alpha);
+        let bm = bracket(&self.mach, m, &self.mach_hint);
+        let ba = bracket(&self.alpha, alpha, &self.alpha_hint);
         let n = self.alpha.len();
         let row = |i: usize| ba.of(&self.values[i * n..(i + 1) * n]);
         (1.0 - bm.w) * row(bm.lo) + bm.w * row(bm.hi)
@@ -333,6 +348,44 @@ mod tests {
         }
         let other = MachTable::new("d", "mach", &[0.0, 1.0], &[1.0, 2.0]).unwrap();
         assert!(MachColumns::new([&a, &other]).is_err());
+    }
+
+    /// The interval of the previous evaluation is only where the next one looks first: tables
+    /// read at Mach numbers (and angles) in scrambled order give bit for bit the values of
+    /// fresh tables, never evaluated before.
+    #[test]
+    fn the_previous_interval_never_changes_a_value() {
+        let mach = [0.0, 0.5, 0.8, 1.2, 3.0];
+        let alpha = [0.0, 0.1, 0.25];
+        let values = [0.45, 0.45, 0.57, 0.81, 0.49];
+        let rows: Vec<Vec<f64>> = values.iter().map(|&v| vec![v, 1.3 * v, 0.7 * v]).collect();
+        let table = || MachTable::new("a", "mach", &mach, &values).unwrap();
+        let grid = || MachAlphaTable::new("g", "mach", "alpha", &mach, &alpha, &rows).unwrap();
+        let (t, g) = (table(), grid());
+        let cols = MachColumns::new([&t]).unwrap();
+        let mut points: Vec<(f64, f64)> = (0..200)
+            .map(|k| {
+                let m = 3.3 * ((37 * k) % 200) as f64 / 200.0 - 0.1;
+                (m, 0.3 * ((53 * k) % 200) as f64 / 200.0)
+            })
+            .collect();
+        // Each breakpoint right after a point just below it (in the interval to its left).
+        for (&m, &a) in mach.iter().zip(alpha.iter().cycle()) {
+            points.extend([(m.next_down(), a.next_down()), (m, a)]);
+        }
+        for (m, a) in points {
+            assert_eq!(t.eval(m).to_bits(), table().eval(m).to_bits(), "Mach {m}");
+            assert_eq!(
+                cols.eval(m)[0].to_bits(),
+                table().eval(m).to_bits(),
+                "Mach {m}"
+            );
+            assert_eq!(
+                g.eval(m, a).to_bits(),
+                grid().eval(m, a).to_bits(),
+                "{m}, {a}"
+            );
+        }
     }
 
     fn param_message(r: Result<MachTable, ModelError>) -> String {

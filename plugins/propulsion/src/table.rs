@@ -12,12 +12,11 @@
 //!
 //! Evaluation ([`Table::eval`], [`VectorTable::eval`]) finds the interval of `x` by a binary
 //! search over the abscissae, unless it is the interval of the table's previous evaluation
-//! (along a trajectory it mostly is: the integrator ends its steps at the corners): no
-//! allocation, safe to call in `derivatives`. The interval of a point is unique, so where the
-//! search starts never changes a value.
+//! ([`rts_plugin_api::search`]): no allocation, safe to call in `derivatives`.
 
-use std::cell::Cell;
 use std::fmt;
+
+use rts_plugin_api::search::{interval, IntervalHint};
 
 /// What a table returns after its last point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,35 +47,13 @@ impl fmt::Display for TableError {
     }
 }
 
-/// The interval (index of its left point) of a table's previous evaluation, where the next
-/// one looks first. Not part of the table's value: every two hints compare equal.
-#[derive(Clone, Debug, Default)]
-struct LastInterval(Cell<usize>);
-
-impl PartialEq for LastInterval {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
 /// The interval containing `x` and the weight of its right end, or `None` after the end.
-/// `x` must satisfy `x >= xs[0]`; `xs` has at least two points. The interval `last` holds is
-/// taken if it contains `x`, else the binary search's, which `last` then holds.
-fn locate(xs: &[f64], x: f64, last: &LastInterval) -> Option<(usize, f64)> {
-    let n = xs.len();
-    if x > xs[n - 1] {
+/// `x` must satisfy `x >= xs[0]`; `xs` has at least two points.
+fn locate(xs: &[f64], x: f64, hint: &IntervalHint) -> Option<(usize, f64)> {
+    if x > xs[xs.len() - 1] {
         return None;
     }
-    // The last index whose abscissa is <= x: xs[i] <= x < xs[i + 1], clamped to the last
-    // interval at x == x_last.
-    let h = last.0.get();
-    let i = if h + 2 <= n && xs[h] <= x && (h + 2 == n || x < xs[h + 1]) {
-        h
-    } else {
-        let i = (xs.partition_point(|&v| v <= x) - 1).min(n - 2);
-        last.0.set(i);
-        i
-    };
+    let i = interval(xs, x, hint);
     let w = (x - xs[i]) / (xs[i + 1] - xs[i]);
     Some((i, w))
 }
@@ -119,7 +96,7 @@ pub struct Table {
     x: Vec<f64>,
     y: Vec<f64>,
     after_end: AfterEnd,
-    last: LastInterval,
+    last: IntervalHint,
 }
 
 impl Table {
@@ -133,7 +110,7 @@ impl Table {
             x,
             y,
             after_end,
-            last: LastInterval::default(),
+            last: IntervalHint::default(),
         })
     }
 
@@ -235,7 +212,7 @@ pub struct VectorTable {
     x: Vec<f64>,
     y: Vec<[f64; 3]>,
     after_end: AfterEnd,
-    last: LastInterval,
+    last: IntervalHint,
 }
 
 impl VectorTable {
@@ -249,7 +226,7 @@ impl VectorTable {
             x,
             y,
             after_end,
-            last: LastInterval::default(),
+            last: IntervalHint::default(),
         })
     }
 
