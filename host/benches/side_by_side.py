@@ -16,16 +16,27 @@ Prints per side the minimum and the median over the rounds of each figure (each 
 figure is itself the bench's median), and the ratio this / base. Noise only ever adds time,
 so the minima are the steadiest comparison; the medians show the spread.
 
-Standard library only; needs git and cargo.
+With --instructions, instead of timing: each side's bench run once under valgrind's
+callgrind, the instructions executed per full, derivative and trial-stage evaluation of each
+case (RTS_BENCH_PROFILE_EVAL on its flight model) and per in-memory flight of each --flight
+model, and the ratio. Deterministic (the same binaries give the same counts), so it separates
+a change's effect on the work from this machine's noise; instructions are not time (a chain
+of divisions and square roots costs latency, not instructions), so it complements the timing.
+
+Standard library only; needs git and cargo (and valgrind for --instructions).
 """
 
 import argparse
+import collections
+import glob
 import json
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
@@ -131,6 +142,89 @@ def timed_rocketpy_model(tree):
     return path
 
 
+def callgrind_inclusive(path, names):
+    """Inclusive instructions per call of each function named in `names` (exact symbol names),
+    summed over its call sites in the callgrind output `path`: {name: (calls, Ir per call)}."""
+    ids, calls, cost = {}, collections.Counter(), collections.Counter()
+    callee, pending = None, None
+    with open(path) as f:
+        for line in f:
+            m = re.match(r"(c?fn)=\((\d+)\)(?: (.*))?$", line.rstrip("\n"))
+            if m:
+                kind, idx, name = m.groups()
+                if name:
+                    ids[idx] = name
+                callee = idx if kind == "cfn" else None
+                continue
+            m = re.match(r"calls=(\d+)", line)
+            if m and callee is not None:
+                pending = (callee, int(m.group(1)))
+                continue
+            if pending and re.match(r"^[+-]?(0x)?[0-9a-f]+ \d+", line) or \
+                    pending and line.startswith("* "):
+                idx, n = pending
+                calls[idx] += n
+                cost[idx] += int(line.split()[1])
+                pending = None
+    out = {}
+    for idx, name in ids.items():
+        if name in names and calls[idx]:
+            out[name] = (calls[idx], cost[idx] / calls[idx])
+    return out
+
+
+def case_model(tree, case):
+    """The flight model of bench case word `case` in `tree` (flight-models/**/<case>*.json: the
+    exact stem, else the shortest stem starting with it)."""
+    found = sorted(glob.glob(os.path.join(tree, "flight-models", "**", case + "*.json"),
+                             recursive=True), key=lambda p: len(os.path.basename(p)))
+    if not found:
+        sys.exit(f"no flight model for case {case!r} under {tree}/flight-models")
+    return found[0]
+
+
+EVALUATIONS = {
+    "full": "rts_host::engine::Evaluator::evaluate",
+    "derivative": "rts_host::engine::Evaluator::evaluate_derivatives",
+    "trial-stage": "rts_host::engine::Evaluator::evaluate_trial",
+}
+FLIGHT = "rts_host::run::run_in_memory_deferred"
+
+
+def instruction_figures(binary, tree, cases, flights, rtol, interval):
+    """{figure: instructions} of one side, from one run of the bench under callgrind per case
+    and per flight model."""
+    got = {}
+    scratch = tempfile.mkdtemp(prefix="rts-callgrind-")
+    try:
+        for case in cases:
+            out = os.path.join(scratch, f"{case}.out")
+            env = dict(os.environ, RTS_BENCH_REPEATS="1",
+                       RTS_BENCH_PROFILE_EVAL=case_model(tree, case))
+            run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", binary], tree,
+                env=env)
+            per_call = callgrind_inclusive(out, set(EVALUATIONS.values()))
+            for what, name in EVALUATIONS.items():
+                if name in per_call:
+                    got[f"{case} {what} evaluation (instructions)"] = per_call[name][1]
+        for model in flights:
+            out = os.path.join(scratch, "flight.out")
+            env = dict(os.environ, RTS_BENCH_TIME_MODEL=model, RTS_BENCH_REPEATS="2",
+                       RTS_BENCH_LIBRARIES_ONCE="1")
+            if rtol:
+                env["RTS_BENCH_RTOL"] = rtol
+            if interval:
+                env["RTS_BENCH_INTERVAL"] = interval
+            run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", binary], tree,
+                env=env)
+            per_call = callgrind_inclusive(out, {FLIGHT})
+            if FLIGHT in per_call:
+                got[f"{os.path.basename(model)} flight (instructions)"] = per_call[FLIGHT][1]
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    return got
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--base", required=True, help="git revision to compare against")
@@ -139,12 +233,28 @@ def main():
     ap.add_argument("--flight", action="append", help="flight model for RTS_BENCH_TIME_MODEL")
     ap.add_argument("--rtol", default="1e-2", help="rtol of the --flight models (timing.py's choice)")
     ap.add_argument("--interval", default="1.0", help="row interval of the --flight models, s")
+    ap.add_argument("--instructions", action="store_true",
+                    help="count instructions under callgrind instead of timing")
     args = ap.parse_args()
+    if args.instructions and shutil.which("valgrind") is None:
+        sys.exit("--instructions needs valgrind (apt-get install valgrind)")
     cases = args.case or ["vsb30", "case06"]
     base_tree, base_sha = worktree(args.base)
     sides = {"base": (bench_binary(base_tree), base_tree), "this": (bench_binary(ROOT), ROOT)}
     flights = {side: [os.path.abspath(f) for f in args.flight] if args.flight else
                [timed_rocketpy_model(tree)] for side, (_, tree) in sides.items()}
+    if args.instructions:
+        counts = {side: instruction_figures(binary, tree, cases, flights[side], args.rtol,
+                                            args.interval)
+                  for side, (binary, tree) in sides.items()}
+        print(f"base {args.base} ({base_sha}) vs this checkout: instructions per call "
+              f"(callgrind, deterministic)")
+        print(f"{'figure':52} {'base':>12} {'this':>12} {'ratio':>6}")
+        for k, t in counts["this"].items():
+            b = counts["base"].get(k)
+            if b:
+                print(f"{k:52} {b:12.0f} {t:12.0f} {t / b:6.3f}")
+        return
     figures = {"base": {}, "this": {}}
     for r in range(args.rounds):
         for side, (binary, tree) in sides.items():
