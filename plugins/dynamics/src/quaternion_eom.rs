@@ -254,41 +254,8 @@ pub fn ecef_kinematics(
     theta0: f64,
     state: &QuaternionState,
 ) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
-    ecef_kinematics_with(
-        &Rotations::of(t, omega_earth, theta0, state),
-        omega_earth,
-        state,
-    )
-}
-
-/// The two rotations an evaluation of the 13-state model forms: `C_BI` of the quaternion
-/// ([`dcm_body_from_eci`]) and `C_EI` at time `t` ([`dcm_ecef_from_eci`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rotations {
-    /// Body from ECI.
-    pub c_bi: Matrix3<f64>,
-    /// ECEF from ECI.
-    pub c_ei: Matrix3<f64>,
-}
-
-impl Rotations {
-    /// The rotations of `state` at time `t` (s; Omega rad/s, theta0 rad).
-    pub fn of(t: f64, omega_earth: f64, theta0: f64, state: &QuaternionState) -> Self {
-        Rotations {
-            c_bi: state.dcm_body_from_eci(),
-            c_ei: dcm_ecef_from_eci(t, omega_earth, theta0),
-        }
-    }
-}
-
-/// [`ecef_kinematics`] with the rotations formed already.
-pub fn ecef_kinematics_with(
-    rotations: &Rotations,
-    omega_earth: f64,
-    state: &QuaternionState,
-) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>) {
-    let c_ei = rotations.c_ei;
-    let c_be = rotations.c_bi * c_ei.transpose();
+    let c_ei = dcm_ecef_from_eci(t, omega_earth, theta0);
+    let c_be = state.dcm_body_from_eci() * c_ei.transpose();
     let r = c_ei * state.position_eci;
     let omega = Vector3::new(0.0, 0.0, omega_earth);
     let v_rel = c_ei * state.velocity_eci - omega.cross(&r);
@@ -322,18 +289,8 @@ pub fn omega_rel_earth_body(
 ///
 /// Non-finite for q = 0, m = 0 or a singular inertia. Allocates nothing.
 pub fn derivatives(state: &QuaternionState, inputs: &Euler231Inputs, t: f64) -> [f64; STATE_LEN] {
-    let rotations = Rotations::of(t, inputs.omega_earth, inputs.earth_rotation_angle, state);
-    derivatives_with(state, inputs, &rotations)
-}
-
-/// [`derivatives`] with the rotations of `state` at the evaluation time formed already.
-pub fn derivatives_with(
-    state: &QuaternionState,
-    inputs: &Euler231Inputs,
-    rotations: &Rotations,
-) -> [f64; STATE_LEN] {
-    let c_bi = rotations.c_bi;
-    let c_ie = rotations.c_ei.transpose();
+    let c_bi = state.dcm_body_from_eci();
+    let c_ie = dcm_ecef_from_eci(t, inputs.omega_earth, inputs.earth_rotation_angle).transpose();
     let v = state.velocity_eci;
     let a = c_bi.transpose() * inputs.force_body / inputs.mass + c_ie * inputs.gravitation_ecef;
     let dq = quaternion_derivative(&state.quaternion, &state.omega_body);

@@ -57,8 +57,6 @@
 //! [`ATOL_RATE`].
 
 use nalgebra::{Vector3, Vector4};
-use std::cell::Cell;
-
 use rts_environment::geodesy::Ellipsoid;
 use rts_plugin_api::{
     CreateContext, Declarer, Io, IoMut, KindInfo, Model, ModelError, Output, ParamDoc, State,
@@ -67,7 +65,7 @@ use rts_plugin_api::{
 use crate::common::{two_stages, EarthInputs};
 use crate::euler231_eom::VariableMassMoments;
 use crate::initial_conditions::{self, HandedOver, Initial, InitialInputs, Params, Poles, Start};
-use crate::quaternion_eom::{self, QuaternionState, Rotations};
+use crate::quaternion_eom::{self, QuaternionState};
 use crate::six_dof_ports::{
     declare_rate_inertial_body, declare_rate_rel_earth_body, EcefOutputs, FlightInputs,
 };
@@ -104,11 +102,6 @@ pub struct SixDofQuaternion {
     rate_rel_earth_body: Output,
     // stage-1 inputs
     inputs: FlightInputs,
-    /// The rotations of the last call and the bits they were formed from (quaternion, time,
-    /// Omega, theta0): stage 1 of an evaluation reads the states and time stage 0 read, so it
-    /// reuses stage 0's `C_BI` and `C_EI` (a sin_cos and a normalisation; a pure memo: the
-    /// same bits give the same values).
-    rotations_memo: Cell<Option<([u64; 7], Rotations)>>,
 }
 
 impl SixDofQuaternion {
@@ -180,29 +173,7 @@ impl SixDofQuaternion {
             velocity_rel_body,
             rate_rel_earth_body,
             inputs,
-            rotations_memo: Cell::new(None),
         }))
-    }
-
-    /// [`Rotations::of`] `s` at time `t`, from the memo when its bits are those of the last
-    /// call.
-    fn rotations_of(
-        &self,
-        t: f64,
-        omega_earth: f64,
-        theta0: f64,
-        s: &QuaternionState,
-    ) -> Rotations {
-        let q = &s.quaternion;
-        let key = [q[0], q[1], q[2], q[3], t, omega_earth, theta0].map(f64::to_bits);
-        match self.rotations_memo.get() {
-            Some((k, rotations)) if k == key => rotations,
-            _ => {
-                let rotations = Rotations::of(t, omega_earth, theta0, s);
-                self.rotations_memo.set(Some((key, rotations)));
-                rotations
-            }
-        }
     }
 
     /// The states, or a domain error if the quaternion norm left [`QUATERNION_NORM_RANGE`]
@@ -236,8 +207,7 @@ impl SixDofQuaternion {
         let t = io.scalar(self.earth.time);
         let omega_earth = io.scalar(self.earth.rotation_rate);
         let theta0 = io.scalar(self.earth.rotation_angle);
-        let rotations = self.rotations_of(t, omega_earth, theta0, &s);
-        let (c_be, r, v_rel) = quaternion_eom::ecef_kinematics_with(&rotations, omega_earth, &s);
+        let (c_be, r, v_rel) = quaternion_eom::ecef_kinematics(t, omega_earth, theta0, &s);
         let v_rel_body = c_be * v_rel;
         let w_rel = s.omega_body - c_be * Vector3::new(0.0, 0.0, omega_earth);
         self.ecef.write(io, &r, &v_rel, &c_be);
@@ -249,19 +219,14 @@ impl SixDofQuaternion {
     /// Stage 1: the 13 state derivatives.
     fn state_derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
         let s = self.state_of(io)?;
-        let (omega_earth, theta0) = (
-            io.scalar(self.earth.rotation_rate),
-            io.scalar(self.earth.rotation_angle),
-        );
         let inputs = self.inputs.read(
             io,
             "six_dof_quaternion",
-            omega_earth,
-            theta0,
+            io.scalar(self.earth.rotation_rate),
+            io.scalar(self.earth.rotation_angle),
             self.variable_mass,
         )?;
-        let rotations = self.rotations_of(io.scalar(self.earth.time), omega_earth, theta0, &s);
-        let dx = quaternion_eom::derivatives_with(&s, &inputs, &rotations);
+        let dx = quaternion_eom::derivatives(&s, &inputs, io.scalar(self.earth.time));
         if !dx.iter().all(|v| v.is_finite()) {
             return Err(ModelError::domain(
                 "six_dof_quaternion: non-finite state derivative (singular `inertia`, or a \
@@ -447,41 +412,6 @@ mod tests {
             norm(&diff)
         } else {
             norm(&diff) / scale
-        }
-    }
-
-    /// Stage 1 reuses stage 0's rotations only for the same quaternion, time, Omega and
-    /// theta0: after an evaluation, a stage-1 call at another quaternion, then at another
-    /// time (the Earth rotating: another C_EI), gives bit for bit the derivatives of a fresh
-    /// instance (no memo) at that point.
-    #[test]
-    fn stage_1_reuses_the_rotations_only_at_the_same_point() {
-        let vehicle = |h: &mut Harness| {
-            h.initialise().unwrap();
-            h.set_vehicle(120.0, [4.0, 55.0, 56.0]);
-        };
-        let mut warm = create(general_params()).unwrap();
-        vehicle(&mut warm);
-        warm.evaluate(0.0).unwrap();
-        let q: Vec<f64> = warm.state("quaternion_body_from_eci").to_vec();
-        let turned = [q[0] * 0.999, q[1] + 1e-3, q[2], q[3]];
-        for (t, quaternion) in [(0.0, turned), (0.25, turned)] {
-            let mut fresh = create(general_params()).unwrap();
-            vehicle(&mut fresh);
-            for h in [&mut warm, &mut fresh] {
-                h.set_state("quaternion_body_from_eci", &quaternion);
-                h.set_input("gravitation_ecef", &[0.1, -9.7, 0.3]);
-                // A force, so that C_BI enters the acceleration.
-                h.set_input("force_body", &[900.0, 20.0, -35.0]);
-                h.call(t, 1).unwrap();
-            }
-            let bits = |h: &Harness| {
-                h.derivatives
-                    .iter()
-                    .map(|v| v.to_bits())
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(bits(&warm), bits(&fresh), "t = {t}");
         }
     }
 
