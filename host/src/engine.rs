@@ -458,6 +458,12 @@ impl PhasePasses {
             gather_at.push(u32_of(gather.len()));
             gather.extend_from_slice(list);
         }
+        // The call loop's gather reads the store without bounds checks (`gather_in_store`).
+        assert!(
+            gather.iter().all(|&slot| (slot as usize) < body.store_len),
+            "a gather index outside the store of body `{}`",
+            body.name
+        );
         let mut passes = PhasePasses {
             all: plan.order.clone(),
             trial_stages: trial_stages(body, plan, &derivatives),
@@ -522,6 +528,14 @@ impl PhasePasses {
                     assert_eq!(plan.gather[i].len(), l.n_inputs, "instance `{}`", l.name);
                     let range = gather_range(body, plan, slots, nodes, k);
                     assert!(range.end <= l.n_inputs, "instance `{}`", l.name);
+                    // The call loop slices the input arena and the gather list unchecked.
+                    assert!(
+                        input_at[i] as usize + l.n_inputs
+                            <= body.layouts.iter().map(|l| l.n_inputs).sum::<usize>()
+                            && self.gather_at[i] as usize + l.n_inputs <= self.gather.len(),
+                        "instance `{}`",
+                        l.name
+                    );
                     Op::Call(CallOp {
                         instance: u32_of(i),
                         stage: stages.map_or(stage, |s| s[k]),
@@ -865,6 +879,7 @@ impl Evaluator {
         let passes = &self.schedule.passes[self.phase];
         assert_eq!(self.store.len(), self.body.store_len);
         assert_eq!(dydt.len(), self.body.n_states);
+        assert_eq!(self.inputs.len(), self.schedule.inputs_len);
         for op in passes.ops_of(pass) {
             let c = match *op {
                 Op::Sum(a) => {
@@ -882,13 +897,32 @@ impl Evaluator {
             };
             let i = c.instance as usize;
             let n_inputs = c.n_inputs as usize;
-            let buf = &mut self.inputs[c.input_at as usize..][..n_inputs];
-            let from = &passes.gather[c.gather_at as usize..][..n_inputs];
+            // SAFETY: the instance's input buffer (`n_inputs` values from `input_at`) lies in
+            // the input arena, of the schedule's length (asserted above), and its gather list
+            // (`n_inputs` indices from `gather_at`) in `passes.gather`, the gathered range
+            // within both (asserted when the ops were built); every index of `passes.gather`
+            // is below the body's store length (asserted when the passes were built), the
+            // store's length (asserted above).
+            let (buf, from) = unsafe {
+                (
+                    self.inputs
+                        .get_unchecked_mut(c.input_at as usize..c.input_at as usize + n_inputs),
+                    passes
+                        .gather
+                        .get_unchecked(c.gather_at as usize..c.gather_at as usize + n_inputs),
+                )
+            };
             if initialise {
-                gather(buf, &self.store, from);
+                unsafe { gather_in_store(buf, &self.store, from) };
             } else {
-                let (at, len) = (c.gather_from as usize, c.gather_len as usize);
-                gather(&mut buf[at..][..len], &self.store, &from[at..][..len]);
+                let range = c.gather_from as usize..(c.gather_from + c.gather_len) as usize;
+                unsafe {
+                    gather_in_store(
+                        buf.get_unchecked_mut(range.clone()),
+                        &self.store,
+                        from.get_unchecked(range),
+                    )
+                };
             }
             if c.node_stage == 0 && initialise && !self.initialised[i] {
                 self.initialised[i] = true;
@@ -1119,6 +1153,27 @@ impl Evaluator {
 fn gather(buf: &mut [f64], store: &[f64], from: &[u32]) {
     for (dst, &src) in buf.iter_mut().zip(from) {
         *dst = store[src as usize];
+    }
+}
+
+/// [`gather`] without the bounds checks (the call loop's: some 60 to 90 values per derivative
+/// evaluation in a few values per call, where the checks and the iterators' setup cost as
+/// much as the copies).
+///
+/// # Safety
+/// `buf` and `from` must have the same length and every index of `from` must be below
+/// `store.len()`.
+#[inline]
+unsafe fn gather_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) {
+    debug_assert_eq!(buf.len(), from.len());
+    let (dst, src, values) = (buf.as_mut_ptr(), from.as_ptr(), store.as_ptr());
+    for k in 0..buf.len() {
+        // SAFETY: the caller's.
+        unsafe {
+            let slot = *src.add(k) as usize;
+            debug_assert!(slot < store.len());
+            *dst.add(k) = *values.add(slot);
+        }
     }
 }
 
