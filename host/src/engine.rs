@@ -515,6 +515,8 @@ impl PhasePasses {
         stages: Option<&[u32]>,
         input_at: &[u32],
     ) -> Vec<Op> {
+        // The input arena: every instance's buffer, end to end from `input_at`.
+        let arena_len: usize = body.layouts.iter().map(|l| l.n_inputs).sum();
         nodes
             .iter()
             .enumerate()
@@ -530,8 +532,7 @@ impl PhasePasses {
                     assert!(range.end <= l.n_inputs, "instance `{}`", l.name);
                     // The call loop slices the input arena and the gather list unchecked.
                     assert!(
-                        input_at[i] as usize + l.n_inputs
-                            <= body.layouts.iter().map(|l| l.n_inputs).sum::<usize>()
+                        input_at[i] as usize + l.n_inputs <= arena_len
                             && self.gather_at[i] as usize + l.n_inputs <= self.gather.len(),
                         "instance `{}`",
                         l.name
