@@ -16,8 +16,8 @@
 //! Construction validates and may allocate (it runs when the instance is created and its errors
 //! name the parameter); evaluation ([`MachTable::eval`], [`MachAlphaTable::eval`]) is a binary
 //! search (skipped while the abscissa stays in the interval of the previous evaluation,
-//! [`rts_plugin_api::search`]) and a few multiplications, with no allocation, formatting or panics on finite or
-//! non-finite input, so it is safe in `derivatives`.
+//! [`rts_plugin_api::search`]) and a few multiplications, with no allocation, formatting or
+//! panics on finite or non-finite input, so it is safe in `derivatives`.
 
 use rts_plugin_api::search::{interval, IntervalHint};
 use rts_plugin_api::ModelError;

@@ -96,7 +96,7 @@ pub struct Table {
     x: Vec<f64>,
     y: Vec<f64>,
     after_end: AfterEnd,
-    last: IntervalHint,
+    hint: IntervalHint,
 }
 
 impl Table {
@@ -110,7 +110,7 @@ impl Table {
             x,
             y,
             after_end,
-            last: IntervalHint::default(),
+            hint: IntervalHint::default(),
         })
     }
 
@@ -144,7 +144,7 @@ impl Table {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x, &self.last) {
+        Ok(match locate(&self.x, x, &self.hint) {
             Some((i, w)) => self.y[i] + w * (self.y[i + 1] - self.y[i]),
             None => match self.after_end {
                 AfterEnd::Zero => 0.0,
@@ -169,7 +169,7 @@ impl Table {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x, &self.last) {
+        Ok(match locate(&self.x, x, &self.hint) {
             Some((i, w)) => (
                 self.y[i] + w * (self.y[i + 1] - self.y[i]),
                 other.y[i] + w * (other.y[i + 1] - other.y[i]),
@@ -212,7 +212,7 @@ pub struct VectorTable {
     x: Vec<f64>,
     y: Vec<[f64; 3]>,
     after_end: AfterEnd,
-    last: IntervalHint,
+    hint: IntervalHint,
 }
 
 impl VectorTable {
@@ -226,7 +226,7 @@ impl VectorTable {
             x,
             y,
             after_end,
-            last: IntervalHint::default(),
+            hint: IntervalHint::default(),
         })
     }
 
@@ -250,7 +250,7 @@ impl VectorTable {
         if x.is_nan() || x < self.x[0] {
             return Err(BeforeStart);
         }
-        Ok(match locate(&self.x, x, &self.last) {
+        Ok(match locate(&self.x, x, &self.hint) {
             Some((i, w)) => {
                 let (a, b) = (self.y[i], self.y[i + 1]);
                 [
