@@ -1,6 +1,8 @@
 //! Evaluation of a wired body: gather inputs, call the models in the phase's order, sum the
-//! accumulators, check every value for finiteness. This is the inner loop of the simulation:
-//! it does not allocate.
+//! accumulators, check the values for finiteness (a complete pass every output and
+//! derivative of its models; an integrator's trial stage every value its calls read and
+//! every derivative, all that stage's result depends on). This is the inner loop of the
+//! simulation: it does not allocate.
 
 use std::ops::Range;
 use std::sync::Arc;
@@ -877,6 +879,11 @@ impl Evaluator {
         }
         let initialise = pass == Pass::Initialise;
         let plan = &self.body.phases[self.phase];
+        // At a trial stage the values the calls read are checked as they are gathered
+        // (`finite_carry` of each): with the derivatives, everything the stage's result
+        // depends on. An output no call of the stage reads is checked at the accepted points.
+        let check_gathered = pass == Pass::Trial && plan.trial_calls;
+        let mut gathered_carry = 0u64;
         let passes = &self.schedule.passes[self.phase];
         assert_eq!(self.store.len(), self.body.store_len);
         assert_eq!(dydt.len(), self.body.n_states);
@@ -917,13 +924,17 @@ impl Evaluator {
                 unsafe { gather_in_store(buf, &self.store, from) };
             } else {
                 let range = c.gather_from as usize..(c.gather_from + c.gather_len) as usize;
-                unsafe {
-                    gather_in_store(
+                let (buf, from) = unsafe {
+                    (
                         buf.get_unchecked_mut(range.clone()),
-                        &self.store,
                         from.get_unchecked(range),
                     )
                 };
+                if check_gathered {
+                    gathered_carry |= unsafe { gather_checked_in_store(buf, &self.store, from) };
+                } else {
+                    unsafe { gather_in_store(buf, &self.store, from) };
+                }
             }
             if c.node_stage == 0 && initialise && !self.initialised[i] {
                 self.initialised[i] = true;
@@ -957,7 +968,11 @@ impl Evaluator {
             };
             r.map_err(|e| model_error(&self.body, i, "derivatives", t, *e))?;
         }
-        self.check_finite(t, dydt, pass)?;
+        if !check_gathered {
+            self.check_finite(t, dydt, pass)?;
+        } else if !(all_finite_carry(gathered_carry) && all_finite(dydt)) {
+            self.name_non_finite_read(t, dydt)?;
+        }
         if pass == Pass::Rest {
             self.partial = false;
         }
@@ -989,6 +1004,30 @@ impl Evaluator {
                 if !d.is_finite() {
                     let name = &self.slot_name(l.state_slot + k);
                     return Err(self.non_finite(name, d, t, " (its time derivative)"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The error of a trial stage whose gathered values or derivatives are not all finite:
+    /// the first non-finite output or derivative of the derivative pass's instances, as
+    /// [`Evaluator::check_finite`] names it, else the first non-finite value a call read (a
+    /// state or an earlier value).
+    #[cold]
+    fn name_non_finite_read(&self, t: f64, dydt: &[f64]) -> Result<(), RunError> {
+        self.check_finite(t, dydt, Pass::Derivatives)?;
+        let passes = &self.schedule.passes[self.phase];
+        for op in passes.ops_of(Pass::Trial) {
+            let Op::Call(c) = *op else { continue };
+            let at = c.gather_at as usize;
+            let from = &passes.gather[at + c.gather_from as usize..][..c.gather_len as usize];
+            for &slot in from {
+                let v = self.store[slot as usize];
+                if !v.is_finite() {
+                    let reader = &self.body.layouts[c.instance as usize].name;
+                    let context = format!(" (read by `{reader}`)");
+                    return Err(self.non_finite(&self.slot_name(slot as usize), v, t, &context));
                 }
             }
         }
@@ -1178,6 +1217,29 @@ unsafe fn gather_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) {
     }
 }
 
+/// [`gather_in_store`], returning the gathered values' exponent carry (see
+/// [`all_finite_carry`]).
+///
+/// # Safety
+/// As [`gather_in_store`].
+#[inline]
+unsafe fn gather_checked_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) -> u64 {
+    debug_assert_eq!(buf.len(), from.len());
+    let (dst, src, values) = (buf.as_mut_ptr(), from.as_ptr(), store.as_ptr());
+    let mut carry = 0u64;
+    for k in 0..buf.len() {
+        // SAFETY: the caller's.
+        unsafe {
+            let slot = *src.add(k) as usize;
+            debug_assert!(slot < store.len());
+            let v = *values.add(slot);
+            *dst.add(k) = v;
+            carry |= finite_carry(v);
+        }
+    }
+    carry
+}
+
 /// The error of `call` of instance `instance` of `body` at `time` (s).
 fn model_error(
     body: &Body,
@@ -1204,13 +1266,21 @@ fn u32_of(n: usize) -> u32 {
 /// non-finite when its exponent is all ones), which the compiler vectorises.
 #[inline]
 fn all_finite(values: &[f64]) -> bool {
+    all_finite_carry(values.iter().fold(0, |carry, &v| carry | finite_carry(v)))
+}
+
+/// `v`'s exponent field plus one: it carries into the sign bit only from all ones, so the
+/// OR of these over values has its sign bit clear exactly when every value is finite.
+#[inline(always)]
+fn finite_carry(v: f64) -> u64 {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     const EXPONENT_ONE: u64 = 0x0010_0000_0000_0000;
-    // Adding one to the exponent field carries into the sign bit only from all ones.
-    let mut carry = 0u64;
-    for v in values {
-        carry |= (v.to_bits() & EXPONENT) + EXPONENT_ONE;
-    }
+    (v.to_bits() & EXPONENT) + EXPONENT_ONE
+}
+
+/// Whether the OR of [`finite_carry`] over values says they are all finite.
+#[inline(always)]
+fn all_finite_carry(carry: u64) -> bool {
     carry >> 63 == 0
 }
 
@@ -1221,7 +1291,10 @@ mod tests {
     /// The first body of a flight model of the repository, wired with the model crates linked.
     fn wired(relative: &str) -> super::Evaluator {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let flight = crate::config::load(&root.join(relative)).expect("flight model");
+        wired_model(crate::config::load(&root.join(relative)).expect("flight model"))
+    }
+
+    fn wired_model(flight: crate::config::LoadedFlightModel) -> super::Evaluator {
         let mut registry = crate::loader::Registry::new();
         for lib in [
             &rts_environment::LIBRARY,
@@ -1230,6 +1303,7 @@ mod tests {
             &rts_dynamics::LIBRARY,
             &rts_auxiliary::LIBRARY,
             &rts_propulsion::LIBRARY,
+            &rts_testkit::LIBRARY,
         ] {
             registry.push(crate::loader::LoadedLibrary::linked(lib));
         }
@@ -1251,6 +1325,46 @@ mod tests {
         assert!(told.contains(&"s31"), "{told:?}");
         assert!(told.contains(&"rail"), "{told:?}");
         assert!(!told.contains(&"mass"), "{told:?}");
+    }
+
+    /// A trial stage checks the values its calls read: a NaN state read by `lim`, whose
+    /// f64::max drops it (so every output and derivative is finite), is an error naming the
+    /// state and its reader. (Checking only what the models write let it through.)
+    #[test]
+    fn a_trial_stage_reports_a_non_finite_value_a_model_reads() {
+        let text = r#"{
+            "name": "a NaN read and dropped",
+            "plugins": ["testkit"],
+            "earth": {"semi_major_axis": 6378137.0, "flattening": 0.0, "gm": 3.986e14,
+                      "j2": 0.0, "rotation_rate": 0.0},
+            "integrator": {"method": "dopri5", "rtol": 1e-6},
+            "models": {
+                "c": {"kind": "constant", "params": {"value": 1.0, "name": "rate"}},
+                "a": {"kind": "integral"},
+                "lim": {"kind": "floor", "params": {"input_name": "x", "unit": "1*s"}},
+                "b": {"kind": "integral", "params": {"input_name": "limited", "unit": "1*s"}}
+            },
+            "connect": {"lim.x": "a.x"},
+            "phases": [{"name": "p", "until": {"time": 1.0}}]
+        }"#;
+        let path = std::path::Path::new("nan_read.json");
+        let mut ev = wired_model(crate::config::parse(path, text).expect("flight model"));
+        let n = ev.body.n_states;
+        let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
+        ev.states_from_store(&mut y);
+        ev.initialise(0.0, &mut y, &mut dydt).expect("initialise");
+        ev.evaluate_trial(0.1, &y, &mut dydt)
+            .expect("a finite trial stage");
+        let a = (0..n)
+            .find(|&k| ev.state_name(k) == "a.x")
+            .expect("state a.x");
+        y[a] = f64::NAN;
+        let e = ev.evaluate_trial(0.2, &y, &mut dydt).unwrap_err();
+        assert!(dydt.iter().all(|d| d.is_finite()), "{dydt:?}");
+        assert_eq!(
+            e.to_string(),
+            "t = 0.2 s, body `vehicle`: `a.x` is not finite (NaN) (read by `lim`)"
+        );
     }
 
     /// The input-buffer positions `range` covers.
@@ -1386,7 +1500,9 @@ enum Pass {
     /// The nodes the state derivatives need.
     Derivatives,
     /// Those nodes at a trial stage: a model with diagnostic outputs no node of the pass reads
-    /// is told so ([`PhasePasses::trial_stages`]).
+    /// is told so ([`PhasePasses::trial_stages`]). It checks the values its calls gather and
+    /// the derivatives, not the outputs no call reads (checked at the accepted points); with
+    /// `stage_models` = `all` (no trial calls) it checks as [`Pass::Derivatives`].
     Trial,
     /// The others, after a [`Pass::Derivatives`] at the same point.
     Rest,

@@ -13,6 +13,7 @@
 //! | `constant_force` | contribution `force_body` (3, N, body)               | force_body + force_rate_body * t (rate default 0) |
 //! | `step_rate`    | input `time`, state `x`; breakpoint `next_breakpoint`  | dx/dt jumps to rates[k] at times[k] after the first enable (piecewise-linear x) |
 //! | `integral`     | input `rate` (renamable), state `x`                    | dx/dt = rate, from 0 |
+//! | `floor`        | input `value`, output `limited` (both renamable)       | limited = max(value, floor), the floor for a NaN value |
 //! | `launch_velocity` | output `launch_velocity_rel_ecef` (3, m/s, ecef; renamable) | flat-Earth launch velocity from speed, elevation and azimuth |
 //!
 //! Port names, units, frames and sizes are parameters, so that a flight model can provoke
@@ -23,6 +24,7 @@ pub mod constant;
 pub mod constant_force;
 pub mod exponential;
 pub mod faults;
+pub mod floor;
 pub mod gain;
 pub mod integral;
 pub mod launch_velocity;
@@ -50,6 +52,7 @@ pub static LIBRARY: Library = Library {
         launch_velocity::LAUNCH_VELOCITY,
         step_rate::STEP_RATE,
         integral::INTEGRAL,
+        floor::FLOOR,
     ],
 };
 
@@ -126,6 +129,17 @@ mod tests {
         inst.derivatives(b.at(0.0)).unwrap();
         assert_eq!(b.derivatives, vec![-6.0]);
         assert_eq!(b.outputs, vec![3.0]);
+    }
+
+    #[test]
+    fn floor_limits_from_below_and_drops_a_nan() {
+        let inst = create("floor", serde_json::json!({"floor": 1.0})).unwrap();
+        let mut b = Bufs::of(&inst);
+        for (input, limited) in [(2.5, 2.5), (-2.5, 1.0), (f64::NAN, 1.0)] {
+            b.inputs[0] = input;
+            inst.derivatives(b.at(0.0)).unwrap();
+            assert_eq!(b.outputs, vec![limited], "input {input}");
+        }
     }
 
     #[test]
