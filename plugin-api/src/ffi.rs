@@ -165,7 +165,7 @@ impl HotCall {
     /// outputs, and the states' length for the derivatives), valid for the call; the
     /// writable ones do not overlap each other or the inputs; and the instance is alive and
     /// has not moved since [`Instance::hot_call`] gave this.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub unsafe fn call(
         &self,
@@ -177,10 +177,9 @@ impl HotCall {
         derivatives: *mut f64,
     ) -> CallResult {
         let mut error = std::mem::MaybeUninit::<FfiError>::uninit();
-        // SAFETY: the caller's contract; `error` is written before status 1 is returned, and
-        // read only then.
-        unsafe {
-            match (self.call)(
+        // SAFETY: the caller's contract.
+        let status = unsafe {
+            (self.call)(
                 self.object,
                 time,
                 stage,
@@ -189,14 +188,13 @@ impl HotCall {
                 outputs,
                 derivatives,
                 error.as_mut_ptr(),
-            ) {
-                0 => Ok(()),
-                1 => Err(Box::new(ModelError::from(error.assume_init()))),
-                status => Err(Box::new(ModelError::model(format!(
-                    "the plugin's derivatives entry returned status {status} (0 or 1 expected)"
-                )))),
-            }
+            )
+        };
+        if status == 0 {
+            return Ok(());
         }
+        // SAFETY: the entry writes `error` before it returns status 1.
+        Err(unsafe { status_error(status, &error) })
     }
 
     /// The hot call of a statically linked instance (valid while it does not move).
@@ -206,6 +204,24 @@ impl HotCall {
             object: instance as *const StaticInstance as *const (),
         }
     }
+}
+
+/// The error of a hot entry's nonzero `status`: the entry's own (`error`) for 1.
+///
+/// # Safety
+///
+/// With status 1, `error` was written by the entry.
+#[cold]
+#[inline(never)]
+unsafe fn status_error(status: u32, error: &std::mem::MaybeUninit<FfiError>) -> Box<ModelError> {
+    if status == 1 {
+        // SAFETY: the caller's contract; the entry's error is moved out once, never dropped
+        // in place (`MaybeUninit` does not drop it).
+        return Box::new(ModelError::from(unsafe { error.assume_init_read() }));
+    }
+    Box::new(ModelError::model(format!(
+        "the plugin's derivatives entry returned status {status} (0 or 1 expected)"
+    )))
 }
 
 /// Write `r`'s error, if any, into `error`: the status of an [`FfiHotFn`].
@@ -800,5 +816,56 @@ mod tests {
         assert!(api_versions_compatible("1.2.0", "1.5.3"));
         assert!(!api_versions_compatible("1.2.0", "2.0.0"));
         assert!(!api_versions_compatible("junk", "0.1.0"));
+    }
+
+    /// A hot entry that returns the status in `object` (an address of a `u32`), writing an
+    /// error first when it is 1.
+    unsafe extern "C" fn entry_of_status(
+        object: *const (),
+        _time: f64,
+        _stage: u32,
+        _inputs: *const f64,
+        _states: *mut f64,
+        _outputs: *mut f64,
+        _derivatives: *mut f64,
+        error: *mut FfiError,
+    ) -> u32 {
+        // SAFETY: the tests' `object` is a `u32`, `error` valid for a write.
+        unsafe {
+            let status = *(object as *const u32);
+            if status == 1 {
+                error.write(ModelError::domain("below the floor").into());
+            }
+            status
+        }
+    }
+
+    fn hot_call_with_status(status: u32) -> CallResult {
+        let call = HotCall {
+            call: entry_of_status,
+            object: &status as *const u32 as *const (),
+        };
+        let mut none = [0.0; 0];
+        let p = none.as_mut_ptr();
+        // SAFETY: the entry reads only `object`, alive for the call.
+        unsafe { call.call(0.0, 0, p, p, p, p) }
+    }
+
+    #[test]
+    fn a_hot_call_returns_its_entrys_status_as_a_result() {
+        assert!(hot_call_with_status(0).is_ok());
+        let e = hot_call_with_status(1).unwrap_err();
+        assert_eq!(
+            (e.kind, e.message.as_str()),
+            (ErrorKind::Domain, "below the floor")
+        );
+        let e = hot_call_with_status(7).unwrap_err();
+        assert_eq!(
+            (e.kind, e.message.as_str()),
+            (
+                ErrorKind::Model,
+                "the plugin's derivatives entry returned status 7 (0 or 1 expected)"
+            )
+        );
     }
 }
