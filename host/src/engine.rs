@@ -1225,16 +1225,18 @@ unsafe fn gather_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) {
 #[inline]
 unsafe fn gather_checked_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) -> u64 {
     debug_assert_eq!(buf.len(), from.len());
-    let (dst, src, values) = (buf.as_mut_ptr(), from.as_ptr(), store.as_ptr());
+    // Copied as bits, in integer registers where the carry is formed.
+    let dst = buf.as_mut_ptr() as *mut u64;
+    let (src, values) = (from.as_ptr(), store.as_ptr() as *const u64);
     let mut carry = 0u64;
     for k in 0..buf.len() {
-        // SAFETY: the caller's.
+        // SAFETY: the caller's; f64 and u64 have the same size and alignment.
         unsafe {
             let slot = *src.add(k) as usize;
             debug_assert!(slot < store.len());
-            let v = *values.add(slot);
-            *dst.add(k) = v;
-            carry |= finite_carry(v);
+            let bits = *values.add(slot);
+            *dst.add(k) = bits;
+            carry |= finite_carry_of_bits(bits);
         }
     }
     carry
@@ -1273,9 +1275,15 @@ fn all_finite(values: &[f64]) -> bool {
 /// OR of these over values has its sign bit clear exactly when every value is finite.
 #[inline(always)]
 fn finite_carry(v: f64) -> u64 {
+    finite_carry_of_bits(v.to_bits())
+}
+
+/// [`finite_carry`] of a value's bits.
+#[inline(always)]
+fn finite_carry_of_bits(bits: u64) -> u64 {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     const EXPONENT_ONE: u64 = 0x0010_0000_0000_0000;
-    (v.to_bits() & EXPONENT) + EXPONENT_ONE
+    (bits & EXPONENT) + EXPONENT_ONE
 }
 
 /// Whether the OR of [`finite_carry`] over values says they are all finite.
