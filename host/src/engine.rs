@@ -316,8 +316,8 @@ fn gather_range(
 }
 
 /// The instances a pass checks for finiteness, and the store and derivative ranges of their
-/// values, merged where adjacent: one scan per range, the instances scanned one by one only
-/// to name the first non-finite value.
+/// values, joined across small gaps ([`bridged`]): one scan per range, the instances scanned
+/// one by one only to name the first non-finite value.
 struct Checked {
     instances: Vec<usize>,
     store: Vec<Range<usize>>,
@@ -335,10 +335,15 @@ impl Checked {
             }
             push_merged(&mut derivatives, l.y_offset..l.y_offset + l.n_states);
         }
+        let breakpoints: Vec<usize> = body
+            .layouts
+            .iter()
+            .flat_map(|l| l.breakpoint_slots.iter().copied())
+            .collect();
         Checked {
             instances,
-            store,
-            derivatives,
+            store: bridged(store, &breakpoints),
+            derivatives: bridged(derivatives, &[]),
         }
     }
 
@@ -416,6 +421,33 @@ fn called_instances(nodes: &[Node]) -> Vec<usize> {
     called.sort_unstable();
     called.dedup();
     called
+}
+
+/// The widest gap (values) between two ranges that [`bridged`] scans over: setting up the
+/// scan of a range costs about as many instructions as scanning that many values.
+const SCAN_GAP: usize = 8;
+
+/// `ranges` sorted, those at most [`SCAN_GAP`] values apart joined unless the gap holds one
+/// of `unbridged` (breakpoint slots, `+inf` when there is none): the values of a pass's
+/// fast finiteness scan. A gap's values (states, other instances' outputs) could make the
+/// scan fail where the pass's own values are finite; the check then names nothing
+/// ([`Evaluator::name_non_finite`] looks at the instances' own ranges), so they cost only
+/// that search.
+fn bridged(mut ranges: Vec<Range<usize>>, unbridged: &[usize]) -> Vec<Range<usize>> {
+    ranges.sort_by_key(|r| r.start);
+    let mut out: Vec<Range<usize>> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        match out.last_mut() {
+            Some(last)
+                if r.start <= last.end + SCAN_GAP
+                    && !unbridged.iter().any(|s| (last.end..r.start).contains(s)) =>
+            {
+                last.end = last.end.max(r.end)
+            }
+            _ => out.push(r),
+        }
+    }
+    out
 }
 
 /// Append `r` to `ranges`, extending the last one if `r` starts where it ends; empty ranges
@@ -979,11 +1011,21 @@ impl Evaluator {
         Ok(())
     }
 
+    #[inline(always)]
     fn check_finite(&self, t: f64, dydt: &[f64], pass: Pass) -> Result<(), RunError> {
         let checked = self.schedule.passes[self.phase].checked(pass);
         if checked.all_finite(&self.store, dydt) {
             return Ok(());
         }
+        self.name_non_finite(t, dydt, pass)
+    }
+
+    /// The error naming the first non-finite output or derivative of `pass`'s instances, in
+    /// call order (`Ok` if there is none).
+    #[cold]
+    #[inline(never)]
+    fn name_non_finite(&self, t: f64, dydt: &[f64], pass: Pass) -> Result<(), RunError> {
+        let checked = self.schedule.passes[self.phase].checked(pass);
         for &i in &checked.instances {
             let l = &self.body.layouts[i];
             let derivatives = l.y_offset..l.y_offset + l.n_states;
@@ -1012,11 +1054,12 @@ impl Evaluator {
 
     /// The error of a trial stage whose gathered values or derivatives are not all finite:
     /// the first non-finite output or derivative of the derivative pass's instances, as
-    /// [`Evaluator::check_finite`] names it, else the first non-finite value a call read (a
+    /// [`Evaluator::name_non_finite`] names it, else the first non-finite value a call read (a
     /// state or an earlier value).
     #[cold]
+    #[inline(never)]
     fn name_non_finite_read(&self, t: f64, dydt: &[f64]) -> Result<(), RunError> {
-        self.check_finite(t, dydt, Pass::Derivatives)?;
+        self.name_non_finite(t, dydt, Pass::Derivatives)?;
         let passes = &self.schedule.passes[self.phase];
         for op in passes.ops_of(Pass::Trial) {
             let Op::Call(c) = *op else { continue };
@@ -1373,6 +1416,53 @@ mod tests {
             e.to_string(),
             "t = 0.2 s, body `vehicle`: `a.x` is not finite (NaN) (read by `lim`)"
         );
+    }
+
+    #[test]
+    fn bridged_sorts_and_joins_ranges_across_small_gaps() {
+        use super::{bridged, SCAN_GAP};
+        let g = SCAN_GAP;
+        assert_eq!(
+            bridged(vec![5 + 2 * g..6 + 2 * g, 0..2, 3 + g..4 + g, 1..3], &[]),
+            vec![0..4 + g, 5 + 2 * g..6 + 2 * g]
+        );
+        assert_eq!(
+            bridged(vec![0..2, 3..4, 6..7], &[5]),
+            vec![0..4, 6..7],
+            "a breakpoint slot in a gap"
+        );
+        assert_eq!(bridged(vec![], &[]), vec![]);
+    }
+
+    /// A bridged gap's value is scanned but is not the pass's: on VSB-30's rail a NaN in the
+    /// gap between two of the derivative pass's store ranges (the rail's states) fails the
+    /// fast scan, and the check then finds every value of the pass finite.
+    #[test]
+    fn a_non_finite_value_in_a_bridged_gap_is_not_an_error_of_the_check() {
+        let mut ev = wired("flight-models/vsb30/vsb30.json");
+        let n = ev.body.n_states;
+        let (mut y, mut dydt) = (vec![0.0; n], vec![0.0; n]);
+        ev.states_from_store(&mut y);
+        ev.initialise(0.0, &mut y, &mut dydt).expect("initialise");
+        let checked = &ev.schedule.passes[0].checked_derivatives;
+        let own = |slot: usize| {
+            checked.instances.iter().any(|&i| {
+                let l = &ev.body.layouts[i];
+                l.finite_outputs.iter().any(|r| r.contains(&slot))
+            })
+        };
+        let gap = checked
+            .store
+            .iter()
+            .flat_map(|r| r.clone())
+            .find(|&s| !own(s))
+            .expect("a bridged gap");
+        ev.check_finite(0.0, &dydt, super::Pass::Derivatives)
+            .expect("finite");
+        ev.store[gap] = f64::NAN;
+        assert!(!checked.all_finite(&ev.store, &dydt), "the gap is scanned");
+        ev.check_finite(0.0, &dydt, super::Pass::Derivatives)
+            .expect("the pass's own values are finite");
     }
 
     /// The input-buffer positions `range` covers.
