@@ -1208,8 +1208,8 @@ fn main() -> Result<()> {
             let c = bench.evaluation_ns(&case, Linking::Dynamic)?;
             println!(
                 "{case}: {:.1} ns per evaluation ({} calls), {:.1} ns per derivative \
-                 evaluation ({} calls)",
-                c.full_ns, c.calls, c.derivative_ns, c.derivative_calls
+                 evaluation ({} calls), {:.1} ns per trial-stage evaluation",
+                c.full_ns, c.calls, c.derivative_ns, c.derivative_calls, c.trial_ns
             );
         }
         return Ok(());

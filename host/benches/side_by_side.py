@@ -2,6 +2,7 @@
 """Side-by-side timing of this checkout against another revision, on this noisy machine.
 
     python3 host/benches/side_by_side.py --base REV [--rounds N] [--case vsb30] [--flight FILE]
+        [--instructions | --evaluations]
 
 Builds REV (release, workspace and the flights bench) in a git worktree under
 target/side-by-side/, builds this checkout, then alternates the two bench binaries for N
@@ -22,6 +23,12 @@ case (RTS_BENCH_PROFILE_EVAL on its flight model) and per in-memory flight of ea
 model, and the ratio. Deterministic (the same binaries give the same counts), so it separates
 a change's effect on the work from this machine's noise; instructions are not time (a chain
 of divisions and square roots costs latency, not instructions), so it complements the timing.
+
+With --evaluations, only the single-evaluation figures of each case, from the bench's
+RTS_BENCH_PROFILE_EVAL mode (one evaluation loop, about a second per run instead of the
+whole bench's tens of seconds), the sides alternating in both orders over the rounds (default
+20 here): this machine's speed changes in spells of seconds to minutes, which a whole bench
+run of one side often spans alone. Prints the minima and the median of the rounds' ratios.
 
 Standard library only; needs git and cargo (and valgrind for --instructions).
 """
@@ -225,6 +232,27 @@ def instruction_figures(binary, tree, cases, flights, rtol, interval):
     return got
 
 
+def evaluation_figures(binary, tree, case):
+    """{figure: ns} of one RTS_BENCH_PROFILE_EVAL run of the bench on case word `case`: the
+    fastest of its three samples of each evaluation (a base whose bench does not print the
+    trial-stage figure gives the other two)."""
+    env = dict(os.environ, RTS_BENCH_REPEATS="3", RTS_BENCH_PROFILE_EVAL=case_model(tree, case))
+    out = run([binary], tree, env=env)
+    got = collections.defaultdict(list)
+    pattern = (r": ([\d.]+) ns per evaluation .*?, ([\d.]+) ns per derivative evaluation"
+               r"(?: .*?, ([\d.]+) ns per trial-stage evaluation)?")
+    for line in out.splitlines():
+        m = re.search(pattern, line)
+        if not m:
+            continue
+        for what, v in zip(("full", "derivative", "trial-stage"), m.groups()):
+            if v is not None:
+                got[f"{case} {what} evaluation, dynamic (ns)"].append(float(v))
+    if not got:
+        sys.exit(f"no evaluation figures from {binary} for case {case!r}")
+    return {k: min(v) for k, v in got.items()}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--base", required=True, help="git revision to compare against")
@@ -235,6 +263,8 @@ def main():
     ap.add_argument("--interval", default="1.0", help="row interval of the --flight models, s")
     ap.add_argument("--instructions", action="store_true",
                     help="count instructions under callgrind instead of timing")
+    ap.add_argument("--evaluations", action="store_true",
+                    help="time only the single evaluations, in short alternating runs")
     args = ap.parse_args()
     if args.instructions and shutil.which("valgrind") is None:
         sys.exit("--instructions needs valgrind (apt-get install valgrind)")
@@ -254,6 +284,27 @@ def main():
             b = counts["base"].get(k)
             if b:
                 print(f"{k:52} {b:12.0f} {t:12.0f} {t / b:6.3f}")
+        return
+    if args.evaluations:
+        rounds = args.rounds if "--rounds" in sys.argv else 20
+        figures = {"base": {}, "this": {}}
+        for r in range(rounds):
+            order = list(sides.items()) if r % 2 == 0 else list(reversed(sides.items()))
+            for side, (binary, tree) in order:
+                for case in cases:
+                    for k, v in evaluation_figures(binary, tree, case).items():
+                        figures[side].setdefault(k, []).append(v)
+        print(f"base {args.base} ({base_sha}) vs this checkout, {rounds} alternating rounds "
+              f"of single evaluations (RTS_BENCH_PROFILE_EVAL)")
+        print(f"{'figure':52} {'base min':>10} {'this min':>10} {'ratio':>6} "
+              f"{'ratio of the rounds (median)':>29}")
+        for k, t in figures["this"].items():
+            b = figures["base"].get(k)
+            if not b:
+                continue
+            ratios = [x / y for x, y in zip(t, b)]
+            print(f"{k:52} {min(b):10.1f} {min(t):10.1f} {min(t) / min(b):6.3f} "
+                  f"{statistics.median(ratios):29.3f}")
         return
     figures = {"base": {}, "this": {}}
     for r in range(args.rounds):
