@@ -201,6 +201,11 @@ struct PhasePasses {
     gather: Vec<u32>,
     /// Per instance: where its list starts in `gather`.
     gather_at: Vec<u32>,
+    /// Every accumulator's contributions ([`PhasePlan::sums`]: the store index of each
+    /// contribution's first element), end to end.
+    sum_terms: Vec<u32>,
+    /// Per accumulator: where its contributions start in `sum_terms`.
+    sum_at: Vec<u32>,
     ops_all: Vec<Op>,
     ops_derivatives: Vec<Op>,
     /// `derivatives` with the stages of `trial_stages`.
@@ -222,10 +227,21 @@ struct Cone {
 /// arenas when the op is made ([`PhasePasses::ops`]), so the loop indexes without checks.
 #[derive(Clone, Copy, Debug)]
 enum Op {
-    /// Sum accumulator `0`.
-    Sum(usize),
+    /// Sum an accumulator.
+    Sum(SumOp),
     /// Call an instance.
     Call(CallOp),
+}
+
+/// One accumulator's sum: `size` values from `slot`, each the sum of the values at the same
+/// element of its `n_terms` contributions from `terms_at` in [`PhasePasses::sum_terms`], in
+/// their order (from +0).
+#[derive(Clone, Copy, Debug)]
+struct SumOp {
+    slot: u32,
+    size: u32,
+    terms_at: u32,
+    n_terms: u32,
 }
 
 /// One `derivatives` call and its input gather.
@@ -498,6 +514,20 @@ impl PhasePasses {
             "a gather index outside the store of body `{}`",
             body.name
         );
+        assert_eq!(plan.sums.len(), body.accumulators.len());
+        let mut sum_terms = Vec::new();
+        let mut sum_at = Vec::with_capacity(plan.sums.len());
+        for (terms, acc) in plan.sums.iter().zip(&body.accumulators) {
+            sum_at.push(u32_of(sum_terms.len()));
+            sum_terms.extend(terms.iter().map(|&c| u32_of(c)));
+            // The call loop sums without bounds checks.
+            assert!(
+                acc.slot + acc.size <= body.store_len
+                    && terms.iter().all(|&c| c + acc.size <= body.store_len),
+                "an accumulator of body `{}` outside its store",
+                body.name
+            );
+        }
         let mut passes = PhasePasses {
             all: plan.order.clone(),
             trial_stages: trial_stages(body, plan, &derivatives),
@@ -517,6 +547,8 @@ impl PhasePasses {
             ),
             gather,
             gather_at,
+            sum_terms,
+            sum_at,
             ops_all: Vec::new(),
             ops_derivatives: Vec::new(),
             ops_trial: Vec::new(),
@@ -555,7 +587,15 @@ impl PhasePasses {
             .iter()
             .enumerate()
             .map(|(k, node)| match *node {
-                Node::Sum(a) => Op::Sum(a),
+                Node::Sum(a) => {
+                    let acc = &body.accumulators[a];
+                    Op::Sum(SumOp {
+                        slot: u32_of(acc.slot),
+                        size: u32_of(acc.size),
+                        terms_at: self.sum_at[a],
+                        n_terms: u32_of(plan.sums[a].len()),
+                    })
+                }
                 Node::Call(i, stage) => {
                     let l = &body.layouts[i];
                     // The call loop reads `n_inputs` indices of the list (empty for
@@ -909,12 +949,40 @@ impl Evaluator {
             }
             Pass::Constants => {}
         }
-        let initialise = pass == Pass::Initialise;
-        let plan = &self.body.phases[self.phase];
         // At a trial stage the values the calls read are checked as they are gathered
         // (`finite_carry` of each): with the derivatives, everything the stage's result
         // depends on. An output no call of the stage reads is checked at the accepted points.
-        let check_gathered = pass == Pass::Trial && plan.trial_calls;
+        if pass == Pass::Trial && self.body.phases[self.phase].trial_calls {
+            let gathered_carry = self.run_ops::<false, true>(t, dydt, pass)?;
+            if !(all_finite_carry(gathered_carry) && all_finite(dydt)) {
+                self.name_non_finite_read(t, dydt)?;
+            }
+        } else {
+            if pass == Pass::Initialise {
+                self.run_ops::<true, false>(t, dydt, pass)?;
+            } else {
+                self.run_ops::<false, false>(t, dydt, pass)?;
+            }
+            self.check_finite(t, dydt, pass)?;
+        }
+        if pass == Pass::Rest {
+            self.partial = false;
+        }
+        Ok(())
+    }
+
+    /// The ops of `pass` (calling `initialise` first where due if `INITIALISE`, gathering
+    /// whole input buffers then), without the finiteness check; with `CHECK_GATHERED` the OR
+    /// of the gathered values' [`finite_carry`].
+    #[inline(always)]
+    fn run_ops<const INITIALISE: bool, const CHECK_GATHERED: bool>(
+        &mut self,
+        t: f64,
+        dydt: &mut [f64],
+        pass: Pass,
+    ) -> Result<u64, RunError> {
+        let initialise = INITIALISE;
+        let check_gathered = CHECK_GATHERED;
         let mut gathered_carry = 0u64;
         let passes = &self.schedule.passes[self.phase];
         assert_eq!(self.store.len(), self.body.store_len);
@@ -922,14 +990,21 @@ impl Evaluator {
         assert_eq!(self.inputs.len(), self.schedule.inputs_len);
         for op in passes.ops_of(pass) {
             let c = match *op {
-                Op::Sum(a) => {
-                    let acc = &self.body.accumulators[a];
-                    for e in 0..acc.size {
+                Op::Sum(sum) => {
+                    let terms = &passes.sum_terms
+                        [sum.terms_at as usize..(sum.terms_at + sum.n_terms) as usize];
+                    let store = self.store.as_mut_ptr();
+                    for e in 0..sum.size as usize {
                         let mut s = 0.0;
-                        for &c in &plan.sums[a] {
-                            s += self.store[c + e];
+                        // SAFETY: every contribution's `size` values and the accumulator's
+                        // lie in the body's store (asserted when the passes were built), the
+                        // store's length (asserted above).
+                        unsafe {
+                            for &c in terms {
+                                s += *store.add(c as usize + e);
+                            }
+                            *store.add(sum.slot as usize + e) = s;
                         }
-                        self.store[acc.slot + e] = s;
                     }
                     continue;
                 }
@@ -1000,15 +1075,7 @@ impl Evaluator {
             };
             r.map_err(|e| model_error(&self.body, i, "derivatives", t, *e))?;
         }
-        if !check_gathered {
-            self.check_finite(t, dydt, pass)?;
-        } else if !(all_finite_carry(gathered_carry) && all_finite(dydt)) {
-            self.name_non_finite_read(t, dydt)?;
-        }
-        if pass == Pass::Rest {
-            self.partial = false;
-        }
-        Ok(())
+        Ok(gathered_carry)
     }
 
     #[inline(always)]
