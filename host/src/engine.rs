@@ -981,8 +981,6 @@ impl Evaluator {
         dydt: &mut [f64],
         pass: Pass,
     ) -> Result<u64, RunError> {
-        let initialise = INITIALISE;
-        let check_gathered = CHECK_GATHERED;
         let mut gathered_carry = 0u64;
         let passes = &self.schedule.passes[self.phase];
         assert_eq!(self.store.len(), self.body.store_len);
@@ -1027,7 +1025,7 @@ impl Evaluator {
                         .get_unchecked(c.gather_at as usize..c.gather_at as usize + n_inputs),
                 )
             };
-            if initialise {
+            if INITIALISE {
                 unsafe { gather_in_store(buf, &self.store, from) };
             } else {
                 let range = c.gather_from as usize..(c.gather_from + c.gather_len) as usize;
@@ -1037,13 +1035,13 @@ impl Evaluator {
                         from.get_unchecked(range),
                     )
                 };
-                if check_gathered {
+                if CHECK_GATHERED {
                     gathered_carry |= unsafe { gather_checked_in_store(buf, &self.store, from) };
                 } else {
                     unsafe { gather_in_store(buf, &self.store, from) };
                 }
             }
-            if c.node_stage == 0 && initialise && !self.initialised[i] {
+            if INITIALISE && c.node_stage == 0 && !self.initialised[i] {
                 self.initialised[i] = true;
                 let l = &self.body.layouts[i];
                 let (states, outputs) =
