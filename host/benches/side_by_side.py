@@ -256,7 +256,8 @@ def evaluation_figures(binary, tree, case):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--base", required=True, help="git revision to compare against")
-    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--rounds", type=int,
+                    help="alternating rounds (default 8; 20 with --evaluations)")
     ap.add_argument("--case", action="append", help="bench case filter (repeatable)")
     ap.add_argument("--flight", action="append", help="flight model for RTS_BENCH_TIME_MODEL")
     ap.add_argument("--rtol", default="1e-2", help="rtol of the --flight models (timing.py's choice)")
@@ -286,7 +287,7 @@ def main():
                 print(f"{k:52} {b:12.0f} {t:12.0f} {t / b:6.3f}")
         return
     if args.evaluations:
-        rounds = args.rounds if "--rounds" in sys.argv else 20
+        rounds = args.rounds or 20
         figures = {"base": {}, "this": {}}
         for r in range(rounds):
             order = list(sides.items()) if r % 2 == 0 else list(reversed(sides.items()))
@@ -306,8 +307,9 @@ def main():
             print(f"{k:52} {min(b):10.1f} {min(t):10.1f} {min(t) / min(b):6.3f} "
                   f"{statistics.median(ratios):29.3f}")
         return
+    rounds = args.rounds or 8
     figures = {"base": {}, "this": {}}
-    for r in range(args.rounds):
+    for r in range(rounds):
         for side, (binary, tree) in sides.items():
             got = {}
             for case in cases:
@@ -316,8 +318,8 @@ def main():
                 got.update(flight_figure(binary, tree, model, args.rtol, args.interval))
             for k, v in got.items():
                 figures[side].setdefault(k, []).append(v)
-        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
-    print(f"base {args.base} ({base_sha}) vs this checkout, {args.rounds} alternating rounds")
+        print(f"round {r + 1}/{rounds} done", file=sys.stderr)
+    print(f"base {args.base} ({base_sha}) vs this checkout, {rounds} alternating rounds")
     print(f"{'figure':52} {'base min':>10} {'this min':>10} {'ratio':>6} "
           f"{'base med':>10} {'this med':>10} {'ratio':>6}")
     for k in figures["this"]:
