@@ -7,6 +7,7 @@
 use std::ops::Range;
 use std::sync::Arc;
 
+use rts_plugin_api::ffi::HotCall;
 use rts_plugin_api::{Buffers, Declaration, ErrorKind, PortRole, StepAccepted, TRIAL_CALL};
 
 use crate::error::RunError;
@@ -247,6 +248,8 @@ struct SumOp {
 /// One `derivatives` call and its input gather.
 #[derive(Clone, Copy, Debug)]
 struct CallOp {
+    /// The instance's hot call (`Body::hot`), valid while the body's instances live.
+    hot: HotCall,
     instance: u32,
     /// The stage passed to the model ([`TRIAL_CALL`] set where the pass tells it so).
     stage: u32,
@@ -254,10 +257,13 @@ struct CallOp {
     node_stage: u32,
     /// Where its store indices start in [`PhasePasses::gather`].
     gather_at: u32,
-    /// The input-buffer positions `gather_from..gather_from + gather_len` it gathers outside
-    /// [`Pass::Initialise`] (which gathers the whole buffer): [`gather_range`].
-    gather_from: u32,
+    /// The input-buffer positions `from..from + gather_len` it gathers outside
+    /// [`Pass::Initialise`] (which gathers the whole buffer), `from` the start of its
+    /// [`gather_range`]: the range starts at `gather_dst` (`input_at + from`) in the input
+    /// arena and at `gather_src` (`gather_at + from`) in [`PhasePasses::gather`].
     gather_len: u32,
+    gather_dst: u32,
+    gather_src: u32,
     /// Where its input buffer starts in the evaluator's input arena.
     input_at: u32,
     n_inputs: u32,
@@ -611,13 +617,23 @@ impl PhasePasses {
                         "instance `{}`",
                         l.name
                     );
+                    let hot = body.hot[i];
+                    // The call hands the model the buffers at the lengths of its layout.
+                    assert_eq!(
+                        hot.lengths(),
+                        [l.n_inputs, l.n_states, l.n_outputs],
+                        "instance `{}`",
+                        l.name
+                    );
                     Op::Call(CallOp {
+                        hot,
                         instance: u32_of(i),
                         stage: stages.map_or(stage, |s| s[k]),
                         node_stage: stage,
                         gather_at: self.gather_at[i],
-                        gather_from: u32_of(range.start),
                         gather_len: u32_of(range.len()),
+                        gather_dst: input_at[i] + u32_of(range.start),
+                        gather_src: self.gather_at[i] + u32_of(range.start),
                         input_at: input_at[i],
                         n_inputs: u32_of(l.n_inputs),
                         state_slot: u32_of(l.state_slot),
@@ -987,8 +1003,10 @@ impl Evaluator {
         assert_eq!(dydt.len(), self.body.n_states);
         assert_eq!(self.inputs.len(), self.schedule.inputs_len);
         for op in passes.ops_of(pass) {
-            let c = match *op {
-                Op::Sum(sum) => {
+            // By reference: the call's fields are read where they are used, after the
+            // gather, not all copied at the start and spilled around it.
+            let c = match op {
+                &Op::Sum(sum) => {
                     let terms = &passes.sum_terms
                         [sum.terms_at as usize..(sum.terms_at + sum.n_terms) as usize];
                     let store = self.store.as_mut_ptr();
@@ -1009,30 +1027,51 @@ impl Evaluator {
                 Op::Call(c) => c,
             };
             let i = c.instance as usize;
-            let n_inputs = c.n_inputs as usize;
-            // SAFETY: the instance's input buffer (`n_inputs` values from `input_at`) lies in
-            // the input arena, of the schedule's length (asserted above), and its gather list
-            // (`n_inputs` indices from `gather_at`) in `passes.gather`, the gathered range
-            // within both (asserted when the ops were built); every index of `passes.gather`
-            // is below the body's store length (asserted when the passes were built), the
-            // store's length (asserted above).
-            let (buf, from) = unsafe {
-                (
-                    self.inputs
-                        .get_unchecked_mut(c.input_at as usize..c.input_at as usize + n_inputs),
-                    passes
-                        .gather
-                        .get_unchecked(c.gather_at as usize..c.gather_at as usize + n_inputs),
-                )
-            };
             if INITIALISE {
-                unsafe { gather_in_store(buf, &self.store, from) };
-            } else {
-                let range = c.gather_from as usize..(c.gather_from + c.gather_len) as usize;
+                let n_inputs = c.n_inputs as usize;
+                // SAFETY: the instance's input buffer (`n_inputs` values from `input_at`) lies
+                // in the input arena, of the schedule's length (asserted above), and its gather
+                // list (`n_inputs` indices from `gather_at`) in `passes.gather` (asserted when
+                // the ops were built); every index of `passes.gather` is below the body's
+                // store length (asserted when the passes were built), the store's length
+                // (asserted above).
                 let (buf, from) = unsafe {
                     (
-                        buf.get_unchecked_mut(range.clone()),
-                        from.get_unchecked(range),
+                        self.inputs
+                            .get_unchecked_mut(c.input_at as usize..c.input_at as usize + n_inputs),
+                        passes
+                            .gather
+                            .get_unchecked(c.gather_at as usize..c.gather_at as usize + n_inputs),
+                    )
+                };
+                unsafe { gather_in_store(buf, &self.store, from) };
+                if c.node_stage == 0 && !self.initialised[i] {
+                    self.initialised[i] = true;
+                    let l = &self.body.layouts[i];
+                    let (states, outputs) = self.store[l.state_slot..l.output_slot + l.n_outputs]
+                        .split_at_mut(l.n_states);
+                    self.body.instances[i]
+                        .initialise(Buffers {
+                            time: t,
+                            stage: 0,
+                            inputs: buf,
+                            states,
+                            outputs,
+                            derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
+                        })
+                        .map_err(|e| model_error(&self.body, i, "initialise", t, e))?;
+                }
+            } else {
+                // SAFETY: as above: the gathered range (`gather_len` values from `gather_dst`
+                // in the arena, from `gather_src` in the list) lies within the instance's
+                // buffer and list (asserted when the ops were built).
+                let (buf, from) = unsafe {
+                    let dst = c.gather_dst as usize;
+                    let src = c.gather_src as usize;
+                    let n = c.gather_len as usize;
+                    (
+                        self.inputs.get_unchecked_mut(dst..dst + n),
+                        passes.gather.get_unchecked(src..src + n),
                     )
                 };
                 if CHECK_GATHERED {
@@ -1041,35 +1080,20 @@ impl Evaluator {
                     unsafe { gather_in_store(buf, &self.store, from) };
                 }
             }
-            if INITIALISE && c.node_stage == 0 && !self.initialised[i] {
-                self.initialised[i] = true;
-                let l = &self.body.layouts[i];
-                let (states, outputs) =
-                    self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
-                self.body.instances[i]
-                    .initialise(Buffers {
-                        time: t,
-                        stage: 0,
-                        inputs: buf,
-                        states,
-                        outputs,
-                        derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
-                    })
-                    .map_err(|e| model_error(&self.body, i, "initialise", t, e))?;
-            }
             let store = self.store.as_mut_ptr();
-            // SAFETY: the instance's states and outputs, `n_states + n_outputs` values from
-            // `state_slot`, lie in the store, and its derivatives, `n_states` from
-            // `y_offset`, in `dydt` (both checked against the body's lengths when the
-            // schedule was built; the lengths asserted above); they are the instance's
-            // buffer lengths (checked then too), other instances' blocks are disjoint from
-            // them, and the input buffer is in another allocation.
-            // The hot call is the instance's own, alive in `self.body` (`Body::hot`).
+            // SAFETY: the instance's input buffer lies in the arena (above); its states and
+            // outputs, `n_states + n_outputs` values from `state_slot`, lie in the store, and
+            // its derivatives, `n_states` from `y_offset`, in `dydt` (both checked against the
+            // body's lengths when the schedule was built; the lengths asserted above); they
+            // are the lengths the hot call hands the model (asserted then too), other
+            // instances' blocks are disjoint from them, and the input buffer is in another
+            // allocation. The hot call is the instance's own, alive in `self.body`.
             let r = unsafe {
+                let inputs = self.inputs.as_ptr().add(c.input_at as usize);
                 let states = store.add(c.state_slot as usize);
                 let outputs = states.add(c.n_states as usize);
                 let derivatives = dydt.as_mut_ptr().add(c.y_offset as usize);
-                self.body.hot[i].call(t, c.stage, buf.as_ptr(), states, outputs, derivatives)
+                c.hot.call(t, c.stage, inputs, states, outputs, derivatives)
             };
             r.map_err(|e| model_error(&self.body, i, "derivatives", t, *e))?;
         }
@@ -1128,8 +1152,7 @@ impl Evaluator {
         let passes = &self.schedule.passes[self.phase];
         for op in passes.ops_of(Pass::Trial) {
             let Op::Call(c) = *op else { continue };
-            let at = c.gather_at as usize;
-            let from = &passes.gather[at + c.gather_from as usize..][..c.gather_len as usize];
+            let from = &passes.gather[c.gather_src as usize..][..c.gather_len as usize];
             for &slot in from {
                 let v = self.store[slot as usize];
                 if !v.is_finite() {

@@ -28,7 +28,7 @@ use crate::info::LibraryInfo;
 use crate::instance::{
     buffer_lengths, create_guarded, panic_message, CallResult, Guarded, Instance, StaticInstance,
 };
-use crate::io::Buffers;
+use crate::io::{Buffers, Io};
 use crate::model::{CreateContext, Library, LogLevel, LogSink, Logger};
 
 #[doc(hidden)]
@@ -104,19 +104,35 @@ fn to_ffi(r: Result<(), ModelError>) -> RResult<(), FfiError> {
     r.map_err(FfiError::from).into()
 }
 
+/// The buffers of one hot `derivatives` call as the caller (the host) lays them out: the
+/// model's [`Io`](crate::io::Io) is this frame, which the library's entry hands on as it is.
+/// Every pointer is non-null and aligned (dangling for an empty buffer).
+#[repr(C)]
+#[derive(StableAbi)]
+pub struct FfiFrame {
+    /// Simulation time, s.
+    pub(crate) time: f64,
+    /// The call stage, with [`TRIAL_CALL`](crate::io::TRIAL_CALL) set on a trial call.
+    pub(crate) stage: u32,
+    /// Gathered input values.
+    pub(crate) inputs: *const f64,
+    pub(crate) n_inputs: usize,
+    /// The model's continuous states.
+    pub(crate) states: *const f64,
+    pub(crate) n_states: usize,
+    /// Its outputs, contributions and event indicators.
+    pub(crate) outputs: *mut f64,
+    pub(crate) n_outputs: usize,
+    /// Time derivatives of its states.
+    pub(crate) derivatives: *mut f64,
+    pub(crate) n_derivatives: usize,
+}
+
 /// The bare `derivatives` entry of an instance ([`FfiHotEntry`]): `object` the instance,
-/// then the arguments of [`HotCall::call`]; returns 0, or 1 after writing the error into
-/// `error` (uninitialised until then).
-pub type FfiHotFn = unsafe extern "C" fn(
-    object: *const (),
-    time: f64,
-    stage: u32,
-    inputs: *const f64,
-    states: *mut f64,
-    outputs: *mut f64,
-    derivatives: *mut f64,
-    error: *mut FfiError,
-) -> u32;
+/// `frame` the call's buffers ([`HotCall::call`]); returns 0, or 1 after writing the error
+/// into `error` (uninitialised until then).
+pub type FfiHotFn =
+    unsafe extern "C" fn(object: *const (), frame: *mut FfiFrame, error: *mut FfiError) -> u32;
 
 /// A model's `derivatives` as a bare function of the library and the object it is called on,
 /// so that the host's hot call is one indirect call into the library, its arguments and the
@@ -126,27 +142,21 @@ pub type FfiHotFn = unsafe extern "C" fn(
 #[derive(StableAbi, Clone, Copy)]
 pub struct FfiHotEntry {
     /// The entry: an [`FfiHotFn`], written out for the layout check.
-    call: unsafe extern "C" fn(
-        *const (),
-        f64,
-        u32,
-        *const f64,
-        *mut f64,
-        *mut f64,
-        *mut f64,
-        *mut FfiError,
-    ) -> u32,
+    call: unsafe extern "C" fn(*const (), *mut FfiFrame, *mut FfiError) -> u32,
     /// The object `call` takes first: the library's model object, valid while the trait
     /// object that gave it lives.
     object: *const (),
 }
 
-/// An instance's hot `derivatives` call ([`Instance::hot_call`]): a bare function and the
-/// object it is called on, the same for statically and dynamically linked models.
+/// An instance's hot `derivatives` call ([`Instance::hot_call`]): a bare function, the
+/// object it is called on and the instance's declared buffer lengths, the same for statically
+/// and dynamically linked models.
 #[derive(Clone, Copy)]
 pub struct HotCall {
     call: FfiHotFn,
     object: *const (),
+    /// The declared lengths `[inputs, states, outputs]` ([`Instance::buffer_lengths`]).
+    lengths: [usize; 3],
 }
 
 // SAFETY: `object` is the instance's own model object, which is `Send` (the instance, the
@@ -154,17 +164,31 @@ pub struct HotCall {
 // `Instance::derivatives` takes `&self`.
 unsafe impl Send for HotCall {}
 
+impl std::fmt::Debug for HotCall {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HotCall")
+            .field("object", &self.object)
+            .field("lengths", &self.lengths)
+            .finish()
+    }
+}
+
 impl HotCall {
+    /// The declared lengths `[inputs, states, outputs]` the call hands the model.
+    pub fn lengths(&self) -> [usize; 3] {
+        self.lengths
+    }
+
     /// [`Instance::derivatives`] of the instance this came from, on bare buffers of its
     /// declared lengths ([`Instance::buffer_lengths`], checked once by the caller), without
     /// the per-call length check.
     ///
     /// # Safety
     ///
-    /// Each pointer addresses a buffer of at least its declared length (inputs, states,
-    /// outputs, and the states' length for the derivatives), valid for the call; the
-    /// writable ones do not overlap each other or the inputs; and the instance is alive and
-    /// has not moved since [`Instance::hot_call`] gave this.
+    /// Each pointer is non-null and aligned and addresses a buffer of at least its declared
+    /// length (inputs, states, outputs, and the states' length for the derivatives), valid
+    /// for the call; the writable ones do not overlap each other or the inputs; and the
+    /// instance is alive and has not moved since [`Instance::hot_call`] gave this.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub unsafe fn call(
@@ -176,20 +200,23 @@ impl HotCall {
         outputs: *mut f64,
         derivatives: *mut f64,
     ) -> CallResult {
-        let mut error = std::mem::MaybeUninit::<FfiError>::uninit();
-        // SAFETY: the caller's contract.
-        let status = unsafe {
-            (self.call)(
-                self.object,
-                time,
-                stage,
-                inputs,
-                states,
-                outputs,
-                derivatives,
-                error.as_mut_ptr(),
-            )
+        let [n_inputs, n_states, n_outputs] = self.lengths;
+        let mut frame = FfiFrame {
+            time,
+            stage,
+            inputs,
+            n_inputs,
+            states,
+            n_states,
+            outputs,
+            n_outputs,
+            derivatives,
+            n_derivatives: n_states,
         };
+        let mut error = std::mem::MaybeUninit::<FfiError>::uninit();
+        // SAFETY: the frame is the caller's buffers at their declared lengths (the caller's
+        // contract), the entry the instance's.
+        let status = unsafe { (self.call)(self.object, &mut frame, error.as_mut_ptr()) };
         if status == 0 {
             return Ok(());
         }
@@ -202,6 +229,7 @@ impl HotCall {
         HotCall {
             call: hot_call_of::<StaticInstance>,
             object: instance as *const StaticInstance as *const (),
+            lengths: instance.buffer_lengths(),
         }
     }
 }
@@ -229,61 +257,62 @@ unsafe fn status_error(status: u32, error: &std::mem::MaybeUninit<FfiError>) -> 
 /// # Safety
 ///
 /// `error` is valid for a write.
+#[inline(always)]
 unsafe fn hot_status(r: CallResult, error: *mut FfiError) -> u32 {
     match r {
         Ok(()) => 0,
-        Err(e) => {
-            // SAFETY: the caller's contract.
-            unsafe { error.write(FfiError::from(*e)) };
-            1
-        }
+        // SAFETY: the caller's contract.
+        Err(e) => unsafe { write_error(e, error) },
     }
 }
 
-/// An object a hot entry is made of: a guarded model and its declared buffer lengths.
+/// Write `e` into `error` and return status 1 (out of the hot entry's line).
+///
+/// # Safety
+///
+/// `error` is valid for a write.
+#[cold]
+#[inline(never)]
+// Boxed as the hot path holds it: one word in a register, unboxed here off that path.
+#[allow(clippy::boxed_local)]
+unsafe fn write_error(e: Box<ModelError>, error: *mut FfiError) -> u32 {
+    // SAFETY: the caller's contract.
+    unsafe { error.write(FfiError::from(*e)) };
+    1
+}
+
+/// An object a hot entry is made of: a guarded model.
 pub(crate) trait HotTarget {
+    /// Whether the object lives in a plugin library, where every panic is a guarded call's
+    /// ([`crate::panic_hook`]): its calls need not be marked as model code.
+    const IN_LIBRARY: bool;
     /// The model behind its guard.
     fn guarded(&self) -> &Guarded;
-    /// The declared lengths `[inputs, states, outputs]` of its buffers.
-    fn lengths(&self) -> [usize; 3];
 }
 
 impl HotTarget for PluginModel {
+    // Made only by `__create`, which installs the library's panic hook first.
+    const IN_LIBRARY: bool = true;
     fn guarded(&self) -> &Guarded {
         &self.guarded
-    }
-    fn lengths(&self) -> [usize; 3] {
-        self.lengths
     }
 }
 
 /// The [`FfiHotFn`] of a `T` (a plugin library's model object, or a statically linked
 /// instance).
-#[allow(clippy::too_many_arguments)]
 unsafe extern "C" fn hot_call_of<T: HotTarget>(
     object: *const (),
-    time: f64,
-    stage: u32,
-    inputs: *const f64,
-    states: *mut f64,
-    outputs: *mut f64,
-    derivatives: *mut f64,
+    frame: *mut FfiFrame,
     error: *mut FfiError,
 ) -> u32 {
-    // SAFETY: `object` is the `T` the entry was made of, alive and not moved since (the
-    // host's contract, `HotCall::call`); the rest is `Guarded::derivatives_raw`'s contract,
-    // which is the caller's.
+    // SAFETY: `object` is the `T` the entry was made of, alive and not moved since, and
+    // `frame` the call's buffers, valid for it and accessed through nothing else during it
+    // (the host's contract, `HotCall::call`).
     unsafe {
         let target = &*(object as *const T);
-        let r = target.guarded().derivatives_raw(
-            time,
-            stage,
-            inputs,
-            states,
-            outputs,
-            derivatives,
-            target.lengths(),
-        );
+        let r = target
+            .guarded()
+            .derivatives_io(T::IN_LIBRARY, Io::from_frame(&mut *frame));
         hot_status(r, error)
     }
 }
@@ -328,8 +357,7 @@ pub trait FfiModel: Send {
     /// See `Model::initialise`.
     fn initialise(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
     /// `Model::derivatives`, the hot call of every evaluation, as a bare function
-    /// ([`FfiHotEntry`]; its buffers go as bare pointers in registers: their lengths are the
-    /// model's declared ones, known on both sides).
+    /// ([`FfiHotEntry`]; its buffers go as the host's [`FfiFrame`]).
     fn hot_entry(&self) -> FfiHotEntry;
     /// See `Model::discrete_update`.
     fn discrete_update(&mut self, io: FfiIo<'_>) -> RResult<(), FfiError>;
@@ -344,8 +372,6 @@ type FfiModelBox = FfiModel_TO<'static, RBox<()>>;
 
 struct PluginModel {
     guarded: Guarded,
-    /// Declared lengths of the input, state and output buffers.
-    lengths: [usize; 3],
 }
 
 impl FfiModel for PluginModel {
@@ -471,13 +497,7 @@ fn create_plugin_model(
     let declaration_json = serde_json::to_string(&decl)
         .map_err(|e| ModelError::model(format!("declaration not serialisable: {e}")))?;
     Ok(FfiCreated {
-        model: FfiModel_TO::from_value(
-            PluginModel {
-                guarded,
-                lengths: buffer_lengths(&decl),
-            },
-            abi_stable::sabi_trait::TD_Opaque,
-        ),
+        model: FfiModel_TO::from_value(PluginModel { guarded }, abi_stable::sabi_trait::TD_Opaque),
         declaration_json: declaration_json.into(),
     })
 }
@@ -725,14 +745,16 @@ impl DynLibrary {
         let declaration: Declaration = serde_json::from_str(created.declaration_json.as_str())
             .map_err(|e| ModelError::model(format!("invalid declaration from plugin: {e}")))?;
         let entry = created.model.hot_entry();
+        let lengths = buffer_lengths(&declaration);
         let hot = HotCall {
             call: entry.call,
             object: entry.object,
+            lengths,
         };
         Ok(DynInstance {
             model: created.model,
             hot,
-            lengths: buffer_lengths(&declaration),
+            lengths,
             declaration,
             _log: log_box,
         })
@@ -822,12 +844,7 @@ mod tests {
     /// error first when it is 1.
     unsafe extern "C" fn entry_of_status(
         object: *const (),
-        _time: f64,
-        _stage: u32,
-        _inputs: *const f64,
-        _states: *mut f64,
-        _outputs: *mut f64,
-        _derivatives: *mut f64,
+        _frame: *mut FfiFrame,
         error: *mut FfiError,
     ) -> u32 {
         // SAFETY: the tests' `object` is a `u32`, `error` valid for a write.
@@ -844,11 +861,62 @@ mod tests {
         let call = HotCall {
             call: entry_of_status,
             object: &status as *const u32 as *const (),
+            lengths: [0; 3],
         };
         let mut none = [0.0; 0];
         let p = none.as_mut_ptr();
         // SAFETY: the entry reads only `object`, alive for the call.
         unsafe { call.call(0.0, 0, p, p, p, p) }
+    }
+
+    /// A hot entry that sums what its model sees into its outputs: time, stage, trial flag,
+    /// the lengths of its four buffers and the sum of its inputs and states.
+    unsafe extern "C" fn entry_reporting_its_view(
+        _object: *const (),
+        frame: *mut FfiFrame,
+        _error: *mut FfiError,
+    ) -> u32 {
+        // SAFETY: the test's frame, made by `HotCall::call` from live buffers.
+        let io = unsafe { Io::from_frame(&mut *frame) };
+        let seen = [
+            io.time(),
+            io.stage() as f64,
+            io.trial() as u8 as f64,
+            io.inputs().len() as f64,
+            io.states().len() as f64,
+            io.outputs().len() as f64,
+            io.derivatives_mut().len() as f64,
+            io.inputs().iter().chain(io.states()).sum(),
+        ];
+        io.outputs_mut().copy_from_slice(&seen);
+        io.derivatives_mut().fill(-1.0);
+        0
+    }
+
+    #[test]
+    fn a_hot_call_hands_its_buffers_to_the_model_at_the_declared_lengths() {
+        let call = HotCall {
+            call: entry_reporting_its_view,
+            object: std::ptr::null(),
+            lengths: [3, 2, 8],
+        };
+        // Longer buffers than declared: the model sees the declared lengths only.
+        let inputs = [1.0, 2.0, 4.0, 1e3];
+        let (mut states, mut outputs, mut derivatives) = ([8.0, 16.0, 1e3], [0.0; 9], [0.0; 3]);
+        // SAFETY: every buffer at least its declared length, live and disjoint.
+        let r = unsafe {
+            call.call(
+                2.5,
+                1 | crate::io::TRIAL_CALL,
+                inputs.as_ptr(),
+                states.as_mut_ptr(),
+                outputs.as_mut_ptr(),
+                derivatives.as_mut_ptr(),
+            )
+        };
+        assert!(r.is_ok());
+        assert_eq!(outputs, [2.5, 1.0, 1.0, 3.0, 2.0, 8.0, 2.0, 31.0, 0.0]);
+        assert_eq!(derivatives, [-1.0, -1.0, 0.0]);
     }
 
     #[test]

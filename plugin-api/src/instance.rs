@@ -103,42 +103,15 @@ impl Guarded {
         guard(&self.poisoned, "derivatives", || self.model.derivatives(io))
     }
 
-    /// [`Guarded::derivatives`] from bare pointers and the declared lengths
-    /// `[inputs, states, outputs]`: the hot call of every evaluation, the same for statically
-    /// and dynamically linked models. The model's [`Io`] is built from values in registers
-    /// and passed on by reference. (Building it from a just-written [`Buffers`] copies the
-    /// slices' pointer and length words with 16-byte loads of 8-byte stores, which the CPU
-    /// cannot forward: a stall of some ten cycles per copy, several per call.)
-    ///
-    /// # Safety
-    ///
-    /// Each pointer addresses a buffer of at least its declared length (the derivatives one
-    /// of the states' length), valid for the call; the writable ones do not overlap each
-    /// other or the inputs.
+    /// [`Guarded::derivatives`] on a view made by the caller: the hot call of every
+    /// evaluation, the same for statically and dynamically linked models (the model gets the
+    /// host's frame as its [`Io`], [`crate::ffi::FfiFrame`]). With `in_library` (a plugin
+    /// library's model) the call is not marked as model code: every panic there is one.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) unsafe fn derivatives_raw(
-        &self,
-        time: f64,
-        stage: u32,
-        inputs: *const f64,
-        states: *mut f64,
-        outputs: *mut f64,
-        derivatives: *mut f64,
-        [n_inputs, n_states, n_outputs]: [usize; 3],
-    ) -> CallResult {
-        // SAFETY: the caller's contract.
-        let (inputs, states, outputs, derivatives) = unsafe {
-            (
-                slice_or_empty(inputs, n_inputs),
-                slice_or_empty_mut(states, n_states),
-                slice_or_empty_mut(outputs, n_outputs),
-                slice_or_empty_mut(derivatives, n_states),
-            )
-        };
-        let mut io = Io::from_parts(time, stage, inputs, states, outputs, derivatives);
-        let io = &mut io;
-        guard_call(&self.poisoned, "derivatives", || self.model.derivatives(io))
+    pub(crate) fn derivatives_io(&self, in_library: bool, io: &mut Io<'_>) -> CallResult {
+        guard_call(&self.poisoned, "derivatives", in_library, || {
+            self.model.derivatives(io)
+        })
     }
 
     /// See [`Model::discrete_update`].
@@ -196,68 +169,68 @@ pub(crate) fn check_lengths(b: &Buffers<'_>, lengths: [usize; 3]) -> Result<(), 
     )))
 }
 
-/// `len` values at `ptr` (any pointer for none).
-///
-/// # Safety
-///
-/// With `len > 0`, `ptr` addresses `len` initialised values, not written during `'a`.
-pub(crate) unsafe fn slice_or_empty<'a>(ptr: *const f64, len: usize) -> &'a [f64] {
-    if len == 0 {
-        &[]
-    } else {
-        // SAFETY: the caller's contract.
-        unsafe { std::slice::from_raw_parts(ptr, len) }
-    }
-}
-
-/// As [`slice_or_empty`], writable.
-///
-/// # Safety
-///
-/// With `len > 0`, `ptr` addresses `len` initialised values, accessed through nothing else
-/// during `'a`.
-pub(crate) unsafe fn slice_or_empty_mut<'a>(ptr: *mut f64, len: usize) -> &'a mut [f64] {
-    if len == 0 {
-        &mut []
-    } else {
-        // SAFETY: the caller's contract.
-        unsafe { std::slice::from_raw_parts_mut(ptr, len) }
-    }
-}
-
 fn guard(
     poisoned: &AtomicBool,
     what: &str,
     f: impl FnOnce() -> Result<(), ModelError>,
 ) -> Result<(), ModelError> {
-    guard_call(poisoned, what, f).map_err(|e| *e)
+    guard_call(poisoned, what, false, f).map_err(|e| *e)
 }
 
 /// Run model code `f` behind the panic guard of an instance: a poisoned instance is not
 /// called, a panic poisons it. The model's result is reduced to a [`CallResult`] right
-/// where the model returns it.
+/// where the model returns it. `in_library`: `f` runs in a plugin library, whose every panic
+/// is a model's ([`crate::panic_hook::in_model`] is not needed).
 #[inline]
 fn guard_call(
     poisoned: &AtomicBool,
     what: &str,
+    in_library: bool,
     f: impl FnOnce() -> Result<(), ModelError>,
 ) -> CallResult {
     if poisoned.load(Ordering::Relaxed) {
-        return Err(Box::new(ModelError::new(
-            ErrorKind::Panicked,
-            format!("instance poisoned by an earlier panic; {what} not called"),
-        )));
+        return Err(poisoned_error(what));
     }
-    match crate::panic_hook::in_model(|| catch_unwind(AssertUnwindSafe(|| f().map_err(Box::new)))) {
+    let guarded = || catch_unwind(AssertUnwindSafe(|| f().map_err(boxed)));
+    let r = if in_library {
+        guarded()
+    } else {
+        crate::panic_hook::in_model(guarded)
+    };
+    match r {
         Ok(r) => r,
         Err(payload) => {
             poisoned.store(true, Ordering::Relaxed);
-            Err(Box::new(ModelError::new(
-                ErrorKind::Panicked,
-                format!("panicked in {what}: {}", panic_message(payload.as_ref())),
-            )))
+            Err(panicked_error(what, payload))
         }
     }
+}
+
+/// A model's error as a [`CallResult`]'s (out of the hot call's line).
+#[cold]
+#[inline(never)]
+fn boxed(e: ModelError) -> Box<ModelError> {
+    Box::new(e)
+}
+
+/// The error of a call to a poisoned instance.
+#[cold]
+#[inline(never)]
+fn poisoned_error(what: &str) -> Box<ModelError> {
+    Box::new(ModelError::new(
+        ErrorKind::Panicked,
+        format!("instance poisoned by an earlier panic; {what} not called"),
+    ))
+}
+
+/// The error of a panic in a model call.
+#[cold]
+#[inline(never)]
+fn panicked_error(what: &str, payload: Box<dyn std::any::Any + Send>) -> Box<ModelError> {
+    Box::new(ModelError::new(
+        ErrorKind::Panicked,
+        format!("panicked in {what}: {}", panic_message(payload.as_ref())),
+    ))
 }
 
 /// Create an instance of `ctx.kind` from `library`, catching a panic in the constructor.
@@ -312,11 +285,9 @@ impl StaticInstance {
 }
 
 impl crate::ffi::HotTarget for StaticInstance {
+    const IN_LIBRARY: bool = false;
     fn guarded(&self) -> &Guarded {
         &self.guarded
-    }
-    fn lengths(&self) -> [usize; 3] {
-        self.lengths
     }
 }
 

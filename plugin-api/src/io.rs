@@ -3,7 +3,10 @@
 //! A model sees only its gathered inputs, its states, its outputs and its state derivatives, as
 //! plain slices addressed by the handles it declared. It never sees the host's slot numbers.
 
+use std::marker::PhantomData;
+
 use crate::decl::{Input, Output, State};
+use crate::ffi::FfiFrame;
 
 /// The bit of a `derivatives` call's stage value that marks a trial call ([`Io::trial`]);
 /// the stage is the value without it. Only the host sets it, and only for a model that
@@ -28,16 +31,19 @@ pub struct Buffers<'a> {
 }
 
 /// The view passed to `derivatives`: inputs and states read-only; outputs and derivatives
-/// writable.
+/// writable. Its data is an [`FfiFrame`], the frame the host lays out for the call and the
+/// library's hot entry hands to the model as it is.
+#[repr(transparent)]
 pub struct Io<'a> {
-    time: f64,
-    stage: u32,
-    trial: bool,
-    inputs: &'a [f64],
-    states: &'a [f64],
-    outputs: &'a mut [f64],
-    derivatives: &'a mut [f64],
+    frame: FfiFrame,
+    _buffers: PhantomData<&'a mut [f64]>,
 }
+
+// SAFETY: an `Io` is its slices (`&[f64]` and `&mut [f64]`, which are `Send` and `Sync`) held
+// as pointers and lengths.
+unsafe impl Send for Io<'_> {}
+// SAFETY: as for `Send`; a shared `Io` only reads.
+unsafe impl Sync for Io<'_> {}
 
 /// The view passed to `initialise`, `discrete_update` and `on_event`: as [`Io`], and the
 /// states may be set.
@@ -64,28 +70,16 @@ fn fixed<const N: usize>(values: &[f64]) -> [f64; N] {
 
 macro_rules! reading_methods {
     () => {
-        /// Simulation time, s.
-        #[inline]
-        pub fn time(&self) -> f64 {
-            self.time
-        }
-
-        /// The call stage being evaluated.
-        #[inline]
-        pub fn stage(&self) -> u32 {
-            self.stage
-        }
-
         /// The values of an input.
         #[inline]
         pub fn input(&self, h: Input) -> &[f64] {
-            &self.inputs[range(h.offset, h.size)]
+            &self.inputs()[range(h.offset, h.size)]
         }
 
         /// The first value of an input (for scalars).
         #[inline]
         pub fn scalar(&self, h: Input) -> f64 {
-            self.inputs[h.offset as usize]
+            self.inputs()[h.offset as usize]
         }
 
         /// A 3-vector input (zero-padded if the input is shorter).
@@ -111,37 +105,31 @@ macro_rules! reading_methods {
         /// The values of a state.
         #[inline]
         pub fn state(&self, h: State) -> &[f64] {
-            &self.states[range(h.offset, h.size)]
+            &self.states()[range(h.offset, h.size)]
         }
 
         /// The first value of a state (for scalars).
         #[inline]
         pub fn state_scalar(&self, h: State) -> f64 {
-            self.states[h.offset as usize]
-        }
-
-        /// All states of the model, in declaration order.
-        #[inline]
-        pub fn states(&self) -> &[f64] {
-            self.states
+            self.states()[h.offset as usize]
         }
 
         /// Write an output (or contribution, or event indicator).
         #[inline]
         pub fn set(&mut self, h: Output, values: &[f64]) {
-            self.outputs[range(h.offset, h.size)].copy_from_slice(values);
+            self.outputs_mut()[range(h.offset, h.size)].copy_from_slice(values);
         }
 
         /// Write a scalar output.
         #[inline]
         pub fn set_scalar(&mut self, h: Output, value: f64) {
-            self.outputs[h.offset as usize] = value;
+            self.outputs_mut()[h.offset as usize] = value;
         }
 
         /// The current value of one of the model's own outputs.
         #[inline]
         pub fn output(&self, h: Output) -> &[f64] {
-            &self.outputs[range(h.offset, h.size)]
+            &self.outputs()[range(h.offset, h.size)]
         }
     };
 }
@@ -158,13 +146,19 @@ impl<'a> Io<'a> {
         derivatives: &'a mut [f64],
     ) -> Self {
         Io {
-            time,
-            stage: stage & !TRIAL_CALL,
-            trial: stage & TRIAL_CALL != 0,
-            inputs,
-            states,
-            outputs,
-            derivatives,
+            frame: FfiFrame {
+                time,
+                stage,
+                inputs: inputs.as_ptr(),
+                n_inputs: inputs.len(),
+                states: states.as_ptr(),
+                n_states: states.len(),
+                outputs: outputs.as_mut_ptr(),
+                n_outputs: outputs.len(),
+                derivatives: derivatives.as_mut_ptr(),
+                n_derivatives: derivatives.len(),
+            },
+            _buffers: PhantomData,
         }
     }
 
@@ -181,6 +175,57 @@ impl<'a> Io<'a> {
         )
     }
 
+    /// The view a frame is.
+    ///
+    /// # Safety
+    ///
+    /// Each pointer of `frame` is non-null, aligned and addresses its length of initialised
+    /// values, valid for `'a`; the writable ones (outputs, derivatives) are disjoint from each
+    /// other and from the read-only ones, and nothing else writes any of them, or reads the
+    /// writable ones, during `'a`.
+    #[inline(always)]
+    pub(crate) unsafe fn from_frame<'f>(frame: &'f mut FfiFrame) -> &'f mut Io<'a> {
+        // SAFETY: `Io` is a transparent `FfiFrame`; the rest is the caller's contract.
+        unsafe { &mut *(frame as *mut FfiFrame as *mut Io<'a>) }
+    }
+
+    /// Simulation time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.frame.time
+    }
+
+    /// The call stage being evaluated (without [`TRIAL_CALL`]: see [`Io::trial`]).
+    #[inline]
+    pub fn stage(&self) -> u32 {
+        self.frame.stage & !TRIAL_CALL
+    }
+
+    #[inline]
+    pub(crate) fn inputs(&self) -> &[f64] {
+        // SAFETY: made from a slice, or a frame of the host's contract (`from_frame`).
+        unsafe { std::slice::from_raw_parts(self.frame.inputs, self.frame.n_inputs) }
+    }
+
+    /// All states of the model, in declaration order.
+    #[inline]
+    pub fn states(&self) -> &[f64] {
+        // SAFETY: as `inputs`.
+        unsafe { std::slice::from_raw_parts(self.frame.states, self.frame.n_states) }
+    }
+
+    #[inline]
+    pub(crate) fn outputs(&self) -> &[f64] {
+        // SAFETY: as `inputs`.
+        unsafe { std::slice::from_raw_parts(self.frame.outputs, self.frame.n_outputs) }
+    }
+
+    #[inline]
+    pub(crate) fn outputs_mut(&mut self) -> &mut [f64] {
+        // SAFETY: as `inputs`; borrowed mutably through `self`, the only way to them.
+        unsafe { std::slice::from_raw_parts_mut(self.frame.outputs, self.frame.n_outputs) }
+    }
+
     reading_methods!();
 
     /// A trial call: an integrator stage whose point the host will not keep, where no model
@@ -191,25 +236,26 @@ impl<'a> Io<'a> {
     /// writes as always.
     #[inline]
     pub fn trial(&self) -> bool {
-        self.trial
+        self.frame.stage & TRIAL_CALL != 0
     }
 
     /// Write the time derivative of a state.
     #[inline]
     pub fn set_derivative(&mut self, h: State, values: &[f64]) {
-        self.derivatives[range(h.offset, h.size)].copy_from_slice(values);
+        self.derivatives_mut()[range(h.offset, h.size)].copy_from_slice(values);
     }
 
     /// Write the time derivative of a scalar state.
     #[inline]
     pub fn set_derivative_scalar(&mut self, h: State, value: f64) {
-        self.derivatives[h.offset as usize] = value;
+        self.derivatives_mut()[h.offset as usize] = value;
     }
 
     /// All state derivatives of the model, in declaration order.
     #[inline]
     pub fn derivatives_mut(&mut self) -> &mut [f64] {
-        self.derivatives
+        // SAFETY: as `outputs_mut`.
+        unsafe { std::slice::from_raw_parts_mut(self.frame.derivatives, self.frame.n_derivatives) }
     }
 }
 
@@ -224,6 +270,39 @@ impl<'a> IoMut<'a> {
             states: b.states,
             outputs: b.outputs,
         }
+    }
+
+    /// Simulation time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The call stage being evaluated.
+    #[inline]
+    pub fn stage(&self) -> u32 {
+        self.stage
+    }
+
+    #[inline]
+    fn inputs(&self) -> &[f64] {
+        self.inputs
+    }
+
+    /// All states of the model, in declaration order.
+    #[inline]
+    pub fn states(&self) -> &[f64] {
+        self.states
+    }
+
+    #[inline]
+    fn outputs(&self) -> &[f64] {
+        self.outputs
+    }
+
+    #[inline]
+    fn outputs_mut(&mut self) -> &mut [f64] {
+        self.outputs
     }
 
     reading_methods!();
