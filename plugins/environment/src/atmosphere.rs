@@ -10,7 +10,7 @@
 
 use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
 
-use crate::us76::{prepare, us76};
+use crate::us76::{prepare, us76, us76_flow};
 use rts_plugin_api::params::Params;
 
 /// The kind `us76`.
@@ -60,21 +60,34 @@ impl Us76Model {
             "m/s",
             "speed of sound sqrt(gamma R* T_M / M0), T_M held at its 86 km value above 86 km, m/s",
         );
-        let viscosity = d.output(
-            "dynamic_viscosity",
-            "Pa*s",
-            "dynamic viscosity of air (Sutherland's law at T_M, held above 86 km), Pa*s",
-        );
-        let molecular_weight = d.output(
-            "mean_molecular_weight",
-            "kg/mol",
-            "mean molecular weight (molar mass) of the air, kg/mol",
-        );
-        let number_density = d.output(
-            "number_density",
-            "1/m^3",
-            "number density of all gas particles p/(k T), 1/m^3",
-        );
+        // Diagnostic: a trial call whose readers need none of them skips the three.
+        let viscosity = d
+            .port(
+                "dynamic_viscosity",
+                1,
+                "Pa*s",
+                "none",
+                "dynamic viscosity of air (Sutherland's law at T_M, held above 86 km), Pa*s",
+            )
+            .diagnostic_output();
+        let molecular_weight = d
+            .port(
+                "mean_molecular_weight",
+                1,
+                "kg/mol",
+                "none",
+                "mean molecular weight (molar mass) of the air, kg/mol",
+            )
+            .diagnostic_output();
+        let number_density = d
+            .port(
+                "number_density",
+                1,
+                "1/m^3",
+                "none",
+                "number density of all gas particles p/(k T), 1/m^3",
+            )
+            .diagnostic_output();
         Ok(Box::new(Us76Model {
             altitude,
             temperature,
@@ -90,8 +103,16 @@ impl Us76Model {
 
 impl Model for Us76Model {
     fn derivatives(&self, io: &mut Io<'_>) -> Result<(), ModelError> {
-        let state =
-            us76(io.scalar(self.altitude)).map_err(|e| ModelError::domain(e.to_string()))?;
+        let altitude = io.scalar(self.altitude);
+        if io.trial() {
+            let flow = us76_flow(altitude).map_err(|e| ModelError::domain(e.to_string()))?;
+            io.set_scalar(self.temperature, flow.temperature_k);
+            io.set_scalar(self.pressure, flow.pressure_pa);
+            io.set_scalar(self.density, flow.density_kg_m3);
+            io.set_scalar(self.speed_of_sound, flow.speed_of_sound_m_s);
+            return Ok(());
+        }
+        let state = us76(altitude).map_err(|e| ModelError::domain(e.to_string()))?;
         io.set_scalar(self.temperature, state.temperature_k);
         io.set_scalar(self.pressure, state.pressure_pa);
         io.set_scalar(self.density, state.density_kg_m3);
@@ -117,10 +138,18 @@ mod tests {
     }
 
     fn evaluate(inst: &StaticInstance, h: f64) -> Result<[f64; 7], ModelError> {
+        evaluate_at_stage(inst, h, 0)
+    }
+
+    fn evaluate_at_stage(
+        inst: &StaticInstance,
+        h: f64,
+        stage: u32,
+    ) -> Result<[f64; 7], ModelError> {
         let mut outputs = [f64::NAN; 7];
         inst.derivatives(Buffers {
             time: 0.0,
-            stage: 0,
+            stage,
             inputs: &[h],
             states: &mut [],
             outputs: &mut outputs,
@@ -214,5 +243,28 @@ mod tests {
             assert_eq!(err.kind, ErrorKind::Domain, "h = {h}");
             assert!(err.message.contains("altitude"), "{}", err.message);
         }
+    }
+
+    #[test]
+    fn a_trial_call_writes_the_flow_outputs_only() {
+        let inst = create();
+        for h in [-1000.0, 0.0, 11_000.0, 50_000.0, 85_999.0, 86_001.0, 300_000.0] {
+            let full = evaluate(&inst, h).unwrap();
+            let trial = evaluate_at_stage(&inst, h, rts_plugin_api::TRIAL_CALL).unwrap();
+            assert_eq!(trial[..4], full[..4], "at {h} m");
+            assert!(trial[4..].iter().all(|v| v.is_nan()), "at {h} m: {trial:?}");
+        }
+        let diagnostic: Vec<_> = inst
+            .declaration()
+            .ports
+            .iter()
+            .filter(|p| p.diagnostic)
+            .map(|p| p.name.as_str())
+            .collect();
+        assert_eq!(
+            diagnostic,
+            ["dynamic_viscosity", "mean_molecular_weight", "number_density"]
+        );
+        assert!(evaluate_at_stage(&inst, -2000.0, rts_plugin_api::TRIAL_CALL).is_err());
     }
 }

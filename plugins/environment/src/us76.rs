@@ -140,6 +140,31 @@ pub struct AtmosphereState {
     pub number_density_per_m3: f64,
 }
 
+/// The part of an [`AtmosphereState`] a flow model reads (the state derivatives of a flight
+/// need no viscosity, molecular weight or number density): [`us76_flow`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowState {
+    /// Kinetic temperature, K.
+    pub temperature_k: f64,
+    /// Static pressure, Pa.
+    pub pressure_pa: f64,
+    /// Density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Speed of sound, m/s (as [`AtmosphereState::speed_of_sound_m_s`]).
+    pub speed_of_sound_m_s: f64,
+}
+
+impl FlowState {
+    fn of(s: &AtmosphereState) -> Self {
+        FlowState {
+            temperature_k: s.temperature_k,
+            pressure_pa: s.pressure_pa,
+            density_kg_m3: s.density_kg_m3,
+            speed_of_sound_m_s: s.speed_of_sound_m_s,
+        }
+    }
+}
+
 /// Why [`us76`] cannot evaluate an altitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Us76Error {
@@ -252,19 +277,32 @@ fn sutherland(t: f64) -> f64 {
     SUTHERLAND_BETA * t * t.sqrt() / (t + SUTHERLAND_S_K)
 }
 
-/// The closed form, -1000 m to 86000 m geometric.
-fn closed_form(z: f64) -> AtmosphereState {
+/// The closed form's flow state at a geometric altitude (m), -1000 m to 86000 m, with its
+/// molecular-scale temperature (K) and `M/M0`.
+#[inline]
+fn closed_form_flow(z: f64) -> (FlowState, f64, f64) {
     let (t_m, pressure_pa) = closed_form_tm_p(z);
     let ratio = molecular_weight_ratio(z);
-    let temperature_k = t_m * ratio;
-    AtmosphereState {
-        temperature_k,
+    let flow = FlowState {
+        temperature_k: t_m * ratio,
         pressure_pa,
         density_kg_m3: pressure_pa * M0_KG_MOL / (R_STAR_J_MOL_K * t_m),
         speed_of_sound_m_s: speed_of_sound(t_m),
+    };
+    (flow, t_m, ratio)
+}
+
+/// The closed form, -1000 m to 86000 m geometric.
+fn closed_form(z: f64) -> AtmosphereState {
+    let (flow, t_m, ratio) = closed_form_flow(z);
+    AtmosphereState {
+        temperature_k: flow.temperature_k,
+        pressure_pa: flow.pressure_pa,
+        density_kg_m3: flow.density_kg_m3,
+        speed_of_sound_m_s: flow.speed_of_sound_m_s,
         dynamic_viscosity_pa_s: sutherland(t_m),
         mean_molecular_weight_kg_mol: M0_KG_MOL * ratio,
-        number_density_per_m3: pressure_pa / (BOLTZMANN_J_K * temperature_k),
+        number_density_per_m3: flow.pressure_pa / (BOLTZMANN_J_K * flow.temperature_k),
     }
 }
 
@@ -297,7 +335,27 @@ pub fn prepare() {
 /// valid from -1000 m to 1000000 m. Does not allocate (the table above 86 km is built at the
 /// first call above 86 km, or by [`prepare`]).
 pub fn us76(geometric_altitude_m: f64) -> Result<AtmosphereState, Us76Error> {
-    let z = geometric_altitude_m;
+    let z = in_range(geometric_altitude_m)?;
+    if z <= CLOSED_FORM_MAX_ALTITUDE_M {
+        return Ok(closed_form(z));
+    }
+    Ok(upper_state(z))
+}
+
+/// [`us76`]'s temperature, pressure, density and speed of sound, bit for bit, without the
+/// viscosity, molecular weight and number density (below 86 km their square root and two
+/// divisions).
+pub fn us76_flow(geometric_altitude_m: f64) -> Result<FlowState, Us76Error> {
+    let z = in_range(geometric_altitude_m)?;
+    if z <= CLOSED_FORM_MAX_ALTITUDE_M {
+        return Ok(closed_form_flow(z).0);
+    }
+    Ok(FlowState::of(&upper_state(z)))
+}
+
+/// `z` (m) if the standard covers it.
+#[inline]
+fn in_range(z: f64) -> Result<f64, Us76Error> {
     if !z.is_finite() {
         return Err(Us76Error::NonFinite(z));
     }
@@ -307,15 +365,16 @@ pub fn us76(geometric_altitude_m: f64) -> Result<AtmosphereState, Us76Error> {
     if z > MAX_ALTITUDE_M {
         return Err(Us76Error::AboveRange(z));
     }
-    if z <= CLOSED_FORM_MAX_ALTITUDE_M {
-        return Ok(closed_form(z));
-    }
+    Ok(z)
+}
 
+/// The state above 86 km, at a geometric altitude `z` (m) up to 1000 km.
+fn upper_state(z: f64) -> AtmosphereState {
     let region = upper_region();
     let z_km = z * 1e-3;
     let (pressure_pa, molar_mass) = region.table.evaluate(z_km);
     let temperature_k = upper::temperature(z_km).0;
-    Ok(AtmosphereState {
+    AtmosphereState {
         temperature_k,
         pressure_pa,
         density_kg_m3: pressure_pa * molar_mass / (R_STAR_J_MOL_K * temperature_k),
@@ -323,7 +382,7 @@ pub fn us76(geometric_altitude_m: f64) -> Result<AtmosphereState, Us76Error> {
         dynamic_viscosity_pa_s: region.dynamic_viscosity_pa_s,
         mean_molecular_weight_kg_mol: molar_mass,
         number_density_per_m3: pressure_pa / (BOLTZMANN_J_K * temperature_k),
-    })
+    }
 }
 
 /// The standard above 86 km (geometric altitude `z` in km throughout): temperature segments,
@@ -1158,5 +1217,31 @@ mod tests {
         assert!(message.contains("1200000"), "{message}");
         let message = us76(-2_000.0).unwrap_err().to_string();
         assert!(message.contains("-2000"), "{message}");
+    }
+
+    #[test]
+    fn the_flow_state_is_the_full_states_bit_for_bit() {
+        // Every 10 m from -1 km to 1000 km (both closed form and table), the ends, and every
+        // error: the trial calls of the model write these in place of the full state's.
+        let mut z = MIN_ALTITUDE_M;
+        while z <= MAX_ALTITUDE_M {
+            let full = us76(z).unwrap();
+            let flow = us76_flow(z).unwrap();
+            for (got, want) in [
+                (flow.temperature_k, full.temperature_k),
+                (flow.pressure_pa, full.pressure_pa),
+                (flow.density_kg_m3, full.density_kg_m3),
+                (flow.speed_of_sound_m_s, full.speed_of_sound_m_s),
+            ] {
+                assert_eq!(got.to_bits(), want.to_bits(), "at {z} m");
+            }
+            z += 10.0;
+        }
+        for z in [-1000.5, 1_000_000.1, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                format!("{:?}", us76_flow(z).unwrap_err()),
+                format!("{:?}", us76(z).unwrap_err())
+            );
+        }
     }
 }
