@@ -250,7 +250,7 @@ impl Ellipsoid {
                 height,
             },
             Some((sin_lat, cos_lat)),
-            r.x.hypot(r.y),
+            hypot(r.x, r.y),
         )
     }
 
@@ -261,7 +261,7 @@ impl Ellipsoid {
         r: &Vector3<f64>,
     ) -> (Geodetic, Option<(f64, f64)>, f64) {
         let (x, y, z) = (r.x, r.y, r.z);
-        let p = x.hypot(y);
+        let p = hypot(x, y);
         let longitude = if ANGLES { y.atan2(x) } else { f64::NAN };
         // The distance from the centre only where it is used: beyond 2a/epsilon (never
         // within `p + |z|` of it or less) and on spheres.
@@ -392,6 +392,36 @@ fn cbrt(x: f64) -> f64 {
     t + t * r
 }
 
+/// `x.hypot(y)` (any unit) inline, for the distance from the axis: where both magnitudes lie
+/// within [2^-459, 2^511] and the smaller exceeds 2^-54 of the larger, sqrt(x^2 + y^2)
+/// corrected by one step without fused multiply-adds (Borges 2019, "An improved algorithm for
+/// hypot(a, b)", the algorithm glibc's `hypot` uses in that range: bit for bit its result on
+/// this platform, tested within 1 ulp of `f64::hypot`), elsewhere `f64::hypot` itself.
+#[inline]
+fn hypot(x: f64, y: f64) -> f64 {
+    const TINY: f64 = f64::from_bits(0x2340_0000_0000_0000);
+    const LARGE: f64 = f64::from_bits(0x5fe0_0000_0000_0000);
+    const EPS: f64 = f64::from_bits(0x3c90_0000_0000_0000);
+    let (x, y) = (x.abs(), y.abs());
+    let (ax, ay) = if x < y { (y, x) } else { (x, y) };
+    // Also false for a NaN.
+    if !(ay >= TINY && ax <= LARGE && ay > ax * EPS) {
+        return x.hypot(y);
+    }
+    let h = (ax * ax + ay * ay).sqrt();
+    let (t1, t2) = if h <= 2.0 * ay {
+        let delta = h - ay;
+        (ax * (2.0 * delta - ax), (delta - 2.0 * (ax - ay)) * delta)
+    } else {
+        let delta = h - ax;
+        (
+            2.0 * delta * (ax - 2.0 * ay),
+            (4.0 * delta - ay) * ay + delta * delta,
+        )
+    };
+    h - (t1 + t2) / (2.0 * h)
+}
+
 /// Geocentric latitude (rad) of an ECEF position (m): the angle of the position vector with the
 /// equatorial plane.
 pub fn geocentric_latitude(r_ecef: &Vector3<f64>) -> f64 {
@@ -425,6 +455,58 @@ mod tests {
     use std::f64::consts::{FRAC_PI_2, PI};
 
     const WGS84: Ellipsoid = Ellipsoid::WGS84;
+
+    #[test]
+    fn hypot_is_within_an_ulp_of_the_librarys() {
+        // Positions' components (up to 1e9 m, the smaller down to 1e-12 of the larger) and
+        // arbitrary bit patterns (every magnitude, both kernels' branches, the fallbacks), from
+        // a fixed xorshift sequence. Within 1 ulp is the guarantee across platforms; on glibc,
+        // whose hypot is this algorithm in its range, every result is the same bit for bit.
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let unit = |bits: u64| (bits >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let mut pairs = vec![
+            (0.0, 0.0),
+            (-0.0, 3.0),
+            (f64::INFINITY, f64::NAN),
+            (f64::NAN, 1.0),
+            (f64::MAX, f64::MAX),
+            (f64::MIN_POSITIVE, 5e-324),
+            (3.0, 4.0),
+        ];
+        for _ in 0..200_000 {
+            let x = unit(next()) * 2e9;
+            let y = unit(next()) * 2e9 * 10f64.powf(-12.0 * unit(next()).abs() * 2.0);
+            pairs.push((x, y));
+            pairs.push((f64::from_bits(next()), f64::from_bits(next())));
+        }
+        let (mut same, mut total) = (0, 0);
+        for (x, y) in pairs {
+            let (got, want) = (hypot(x, y), x.hypot(y));
+            if want.is_nan() {
+                assert!(got.is_nan(), "hypot({x:e}, {y:e}) = {got:e}, not NaN");
+                continue;
+            }
+            total += 1;
+            let ulps = (got.to_bits() as i64 - want.to_bits() as i64).abs();
+            assert!(ulps <= 1, "hypot({x:e}, {y:e}) = {got:e}, library {want:e}");
+            same += usize::from(ulps == 0);
+        }
+        eprintln!("hypot: {same} of {total} bit for bit the library's");
+        // (sqrt(x^2 + y^2) alone is within 1 ulp too, but not bit for bit.)
+        if cfg!(all(
+            target_os = "linux",
+            target_env = "gnu",
+            target_arch = "x86_64"
+        )) {
+            assert_eq!(same, total, "glibc's hypot is the same algorithm");
+        }
+    }
 
     fn latitudes_deg() -> Vec<f64> {
         let mut lats: Vec<f64> = (-18..=18).map(|i| 5.0 * i as f64).collect();
