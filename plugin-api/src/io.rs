@@ -115,7 +115,7 @@ macro_rules! reading_methods {
         }
 
         /// Write an output (or contribution, or event indicator).
-        #[inline]
+        #[inline(always)]
         pub fn set(&mut self, h: Output, values: &[f64]) {
             self.outputs_mut()[range(h.offset, h.size)].copy_from_slice(values);
         }

@@ -163,6 +163,7 @@ impl AirData {
 }
 
 /// `C^T x` for a row-major 3x3 `C`.
+#[inline]
 fn transpose_times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
     [
         c[0] * x[0] + c[3] * x[1] + c[6] * x[2],
@@ -172,6 +173,7 @@ fn transpose_times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
 }
 
 /// `C x` for a row-major 3x3 `C`.
+#[inline]
 fn times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
     [
         c[0] * x[0] + c[1] * x[1] + c[2] * x[2],
