@@ -1009,19 +1009,17 @@ impl Evaluator {
                 &Op::Sum(sum) => {
                     let terms = &passes.sum_terms
                         [sum.terms_at as usize..(sum.terms_at + sum.n_terms) as usize];
-                    let store = self.store.as_mut_ptr();
-                    for e in 0..sum.size as usize {
-                        let mut s = 0.0;
-                        // SAFETY: every contribution's `size` values and the accumulator's
-                        // lie in the body's store (asserted when the passes were built), the
-                        // store's length (asserted above).
-                        unsafe {
-                            for &c in terms {
-                                s += *store.add(c as usize + e);
-                            }
-                            *store.add(sum.slot as usize + e) = s;
-                        }
-                    }
+                    // SAFETY: every contribution's `size` values and the accumulator's lie in
+                    // the body's store (asserted when the passes were built), the store's
+                    // length (asserted above).
+                    unsafe {
+                        sum_in_store(
+                            self.store.as_mut_ptr(),
+                            sum.slot as usize,
+                            sum.size as usize,
+                            terms,
+                        )
+                    };
                     continue;
                 }
                 Op::Call(c) => c,
@@ -1327,6 +1325,43 @@ fn gather(buf: &mut [f64], store: &[f64], from: &[u32]) {
     }
 }
 
+/// Sum the accumulator of `size` values at `slot` of `store`: each element the sum from +0 of
+/// the same element of the contributions at `terms`, in their order (two and three terms, most
+/// accumulators, without the inner loop).
+///
+/// # Safety
+/// Every contribution's `size` values and the accumulator's lie in `store`.
+#[inline(always)]
+unsafe fn sum_in_store(store: *mut f64, slot: usize, size: usize, terms: &[u32]) {
+    // SAFETY: the caller's.
+    let value = |c: u32, e: usize| unsafe { *store.add(c as usize + e) };
+    let acc = |e: usize| unsafe { store.add(slot + e) };
+    // SAFETY (the writes): the caller's.
+    unsafe {
+        match *terms {
+            [a, b] => {
+                for e in 0..size {
+                    *acc(e) = 0.0 + value(a, e) + value(b, e);
+                }
+            }
+            [a, b, c] => {
+                for e in 0..size {
+                    *acc(e) = 0.0 + value(a, e) + value(b, e) + value(c, e);
+                }
+            }
+            _ => {
+                for e in 0..size {
+                    let mut s = 0.0;
+                    for &c in terms {
+                        s += value(c, e);
+                    }
+                    *acc(e) = s;
+                }
+            }
+        }
+    }
+}
+
 /// [`gather`] without the bounds checks (the call loop's: some 60 to 90 values per derivative
 /// evaluation in a few values per call, where the checks and the iterators' setup cost as
 /// much as the copies).
@@ -1504,6 +1539,41 @@ mod tests {
             e.to_string(),
             "t = 0.2 s, body `vehicle`: `a.x` is not finite (NaN) (read by `lim`)"
         );
+    }
+
+    #[test]
+    fn sums_add_each_element_from_zero_in_the_terms_order() {
+        use super::sum_in_store;
+        // Element e of term k is values[(k + e) % 9]: where the order and the +0 start show
+        // (1 + 1e16 - 1e16 is 0 in this order, 1 in another; -0s sum to +0 from +0).
+        let values = [1.0, 1e16, -1e16, -0.0, -0.0, -0.0, 0.5, 2.5, 3.0];
+        for n_terms in 0..=5 {
+            for size in [1, 3, 9] {
+                let terms: Vec<u32> = (0..n_terms).map(|k| (k * 9) as u32).collect();
+                let mut store: Vec<f64> = (0..n_terms * 9 + 9)
+                    .map(|k| values[(k / 9 + k % 9) % values.len()])
+                    .collect();
+                let slot = n_terms * 9;
+                let want: Vec<f64> = (0..size)
+                    .map(|e| {
+                        let mut s = 0.0;
+                        for &c in &terms {
+                            s += store[c as usize + e];
+                        }
+                        s
+                    })
+                    .collect();
+                // SAFETY: every term's 9 values and the accumulator's lie in the store.
+                unsafe { sum_in_store(store.as_mut_ptr(), slot, size, &terms) };
+                let got = &store[slot..slot + size];
+                assert!(
+                    got.iter()
+                        .zip(&want)
+                        .all(|(g, w)| g.to_bits() == w.to_bits()),
+                    "{n_terms} terms of size {size}: {got:?}, want {want:?}"
+                );
+            }
+        }
     }
 
     #[test]
