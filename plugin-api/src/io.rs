@@ -55,9 +55,11 @@ pub struct IoMut<'a> {
     outputs: &'a mut [f64],
 }
 
-#[inline]
+/// The positions of a port of `size` values from `offset` (summed as `usize`: the sum of two
+/// `u32` cannot wrap, so a slice by it checks its end only).
+#[inline(always)]
 fn range(offset: u32, size: u32) -> std::ops::Range<usize> {
-    offset as usize..(offset + size) as usize
+    offset as usize..offset as usize + size as usize
 }
 
 #[inline]
@@ -311,5 +313,35 @@ impl<'a> IoMut<'a> {
     #[inline]
     pub fn set_state(&mut self, h: State, values: &[f64]) {
         self.states[range(h.offset, h.size)].copy_from_slice(values);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+
+    #[test]
+    fn a_handle_past_its_buffer_panics_even_where_its_end_would_wrap() {
+        let inputs = [1.0, 2.0, 3.0, 4.0];
+        let (mut outputs, mut derivatives) = ([0.0; 3], [0.0; 1]);
+        let mut io = Io::from_parts(0.0, 0, &inputs, &[5.0], &mut outputs, &mut derivatives);
+        assert_eq!(io.input(Input { offset: 1, size: 3 }), &[2.0, 3.0, 4.0]);
+        assert_eq!(io.vector3(Input { offset: 3, size: 1 }), [4.0, 0.0, 0.0]);
+        io.set(Output { offset: 1, size: 2 }, &[7.0, 8.0]);
+        assert_eq!(io.output(Output { offset: 0, size: 3 }), &[0.0, 7.0, 8.0]);
+        // Two values past the three outputs (the sizes match the values: only the range
+        // can fail), and past the four inputs; u32::MAX + 2 would wrap to 1 in u32.
+        for offset in [2, u32::MAX] {
+            let past = Output { offset, size: 2 };
+            let r = catch_unwind(AssertUnwindSafe(|| io.set(past, &[0.0, 0.0])));
+            assert!(r.is_err(), "{past:?} was written");
+        }
+        for (offset, size) in [(3, 2), (5, 0), (u32::MAX, 2), (1, u32::MAX)] {
+            let past = Input { offset, size };
+            let r = catch_unwind(AssertUnwindSafe(|| io.input(past).len()));
+            assert!(r.is_err(), "{past:?} was read");
+        }
+        assert_eq!(io.output(Output { offset: 0, size: 3 }), &[0.0, 7.0, 8.0]);
     }
 }
