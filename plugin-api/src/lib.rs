@@ -9,6 +9,7 @@ pub mod alloc_count;
 pub mod decl;
 pub mod error;
 pub mod ffi;
+pub mod finite;
 pub mod info;
 pub mod instance;
 pub mod io;

@@ -16,6 +16,7 @@
 //! body rates relative to the air are the rates relative to the Earth (`rate_rel_earth_body`
 //! of the dynamics), since the air turns with the Earth; they need no model here.
 
+use rts_plugin_api::finite::{non_negative_finite, positive_finite};
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output};
 
@@ -163,7 +164,7 @@ impl AirData {
 }
 
 /// `C^T x` for a row-major 3x3 `C`.
-#[inline]
+#[inline(always)]
 fn transpose_times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
     [
         c[0] * x[0] + c[3] * x[1] + c[6] * x[2],
@@ -173,7 +174,7 @@ fn transpose_times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
 }
 
 /// `C x` for a row-major 3x3 `C`.
-#[inline]
+#[inline(always)]
 fn times(c: &[f64; 9], x: &[f64; 3]) -> [f64; 3] {
     [
         c[0] * x[0] + c[1] * x[1] + c[2] * x[2],
@@ -190,12 +191,12 @@ impl Model for AirData {
         let c_ne = input_array::<9>(io.input(self.dcm_ned))?;
         let rho = io.scalar(self.density);
         let a = io.scalar(self.speed_of_sound);
-        if !(rho.is_finite() && rho >= 0.0) {
+        if !(non_negative_finite(rho)) {
             return Err(ModelError::domain(
                 "density is negative or not finite: no air data",
             ));
         }
-        if !(a.is_finite() && a > 0.0) {
+        if !(positive_finite(a)) {
             return Err(ModelError::domain(
                 "speed_of_sound is not positive and finite: no Mach number",
             ));

@@ -17,6 +17,7 @@
 //!
 //! Mach number, dynamic pressure and airspeed are outputs of `air_data`, not of this model.
 
+use rts_plugin_api::finite::non_negative_finite;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc,
 };
@@ -224,12 +225,12 @@ impl Model for ConstantCoefficients {
         let speed = io.scalar(self.airspeed);
         let qbar = io.scalar(self.dynamic_pressure);
         let [p, q, r] = io.vector3(self.rate);
-        if !(speed.is_finite() && speed >= 0.0) {
+        if !(non_negative_finite(speed)) {
             return Err(ModelError::domain(
                 "airspeed is negative or not finite: no aerodynamic forces",
             ));
         }
-        if !(qbar.is_finite() && qbar >= 0.0) {
+        if !(non_negative_finite(qbar)) {
             return Err(ModelError::domain(
                 "dynamic_pressure is negative or not finite: no aerodynamic forces",
             ));

@@ -70,6 +70,7 @@
 //! motor's `thrust` instead would tie the aerodynamics to a model that flight models disable
 //! after burnout.)
 
+use rts_plugin_api::finite::non_negative_finite;
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, KindInfo, Model, ModelError, Output, ParamDoc,
@@ -180,17 +181,17 @@ impl AirInputs {
             rate: *input_array::<3>(io.input(self.rate))?,
             x_cm: io.scalar(self.cm_station),
         };
-        if !(f.speed.is_finite() && f.speed >= 0.0) {
+        if !(non_negative_finite(f.speed)) {
             return Err(ModelError::domain(
                 "airspeed is negative or not finite: no aerodynamic forces",
             ));
         }
-        if !(f.qbar.is_finite() && f.qbar >= 0.0) {
+        if !(non_negative_finite(f.qbar)) {
             return Err(ModelError::domain(
                 "dynamic_pressure is negative or not finite: no aerodynamic forces",
             ));
         }
-        if !(f.mach.is_finite() && f.mach >= 0.0) {
+        if !(non_negative_finite(f.mach)) {
             return Err(ModelError::domain(
                 "mach is negative or not finite: no aerodynamic coefficients",
             ));

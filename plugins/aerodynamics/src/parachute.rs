@@ -52,6 +52,7 @@
 //! `drag_area` (m^2, the current CdS(tau)) and `drag_force` (N, the magnitude
 //! 1/2 rho CdS |v_a|^2) for telemetry, and the event `inflated`.
 
+use rts_plugin_api::finite::non_negative_finite;
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Direction, Input, Io, IoMut, KindInfo, Model, ModelError, Output,
@@ -289,7 +290,7 @@ impl Model for Parachute {
             ));
         }
         let rho = io.scalar(self.density);
-        if !(rho.is_finite() && rho >= 0.0) {
+        if !(non_negative_finite(rho)) {
             return Err(ModelError::domain(
                 "parachute: density is negative or not finite",
             ));

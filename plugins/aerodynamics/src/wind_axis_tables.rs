@@ -51,6 +51,7 @@
 //! * No rate damping (the DAVE-ML model has none).
 //! * The CM and the MRC are taken on the body axis (the mass models give the CM station only).
 
+use rts_plugin_api::finite::non_negative_finite;
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Input, Io, IoMut, KindInfo, Logger, Model, ModelError, Output,
@@ -452,7 +453,7 @@ impl Model for WindAxisTables {
         if !v.iter().all(|x| x.is_finite()) {
             return Err(ModelError::domain("velocity_air_body is not finite"));
         }
-        if !(qbar.is_finite() && qbar >= 0.0) {
+        if !(non_negative_finite(qbar)) {
             return Err(ModelError::domain(
                 "dynamic_pressure is negative or not finite: no aerodynamic forces",
             ));

@@ -6,6 +6,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use rts_environment::geodesy::Ellipsoid;
+use rts_plugin_api::finite::positive_finite;
 use rts_plugin_api::{Declarer, Input, Io, IoMut, ModelError, Output};
 
 use crate::euler231_eom::dcm_ecef_from_eci;
@@ -275,7 +276,7 @@ pub(crate) fn declare_mass(d: &mut Declarer) -> Input {
 /// The input `mass` (kg), or a domain error of `kind` unless positive and finite.
 pub(crate) fn positive_mass(io: &Io<'_>, mass: Input, kind: &str) -> Result<f64, ModelError> {
     let m = io.scalar(mass);
-    if m.is_finite() && m > 0.0 {
+    if positive_finite(m) {
         Ok(m)
     } else {
         Err(ModelError::domain(format!(

@@ -248,7 +248,9 @@ mod tests {
     #[test]
     fn a_trial_call_writes_the_flow_outputs_only() {
         let inst = create();
-        for h in [-1000.0, 0.0, 11_000.0, 50_000.0, 85_999.0, 86_001.0, 300_000.0] {
+        for h in [
+            -1000.0, 0.0, 11_000.0, 50_000.0, 85_999.0, 86_001.0, 300_000.0,
+        ] {
             let full = evaluate(&inst, h).unwrap();
             let trial = evaluate_at_stage(&inst, h, rts_plugin_api::TRIAL_CALL).unwrap();
             assert_eq!(trial[..4], full[..4], "at {h} m");
@@ -263,7 +265,11 @@ mod tests {
             .collect();
         assert_eq!(
             diagnostic,
-            ["dynamic_viscosity", "mean_molecular_weight", "number_density"]
+            [
+                "dynamic_viscosity",
+                "mean_molecular_weight",
+                "number_density"
+            ]
         );
         assert!(evaluate_at_stage(&inst, -2000.0, rts_plugin_api::TRIAL_CALL).is_err());
     }

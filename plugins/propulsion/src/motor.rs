@@ -10,6 +10,7 @@
 //! inputs `pressure`, `cm_station`, `time`; contributions `force_body`, `moment_body`,
 //! `exhaust_tensor`; outputs `mass_flow`, `thrust`; event `burnout`), then its own.
 
+use rts_plugin_api::finite::non_negative_finite;
 use rts_plugin_api::params::Params;
 use rts_plugin_api::{
     CreateContext, Declarer, Direction, Input, Io, IoMut, ModelError, Output, State,
@@ -620,7 +621,7 @@ impl MotorCore {
         };
         let p_amb = if self.exit_area > 0.0 {
             let p = io.scalar(self.pressure);
-            if !(p.is_finite() && p >= 0.0) {
+            if !(non_negative_finite(p)) {
                 return Err(ModelError::domain(format!(
                     "{kind}: input `pressure` must be finite and >= 0 Pa, got {p}"
                 )));
