@@ -8,7 +8,8 @@
 //! The per-call data ([`FfiIo`]) is a handful of slices; the declaration and the library info
 //! cross the boundary once, as JSON. The hot call, `derivatives`, is a bare `extern "C"`
 //! function of the library and its model object ([`FfiHotEntry`], taken once per instance):
-//! the host calls it directly, arguments and status in registers ([`HotCall`]).
+//! the host calls it directly with a frame it lays out on its stack ([`FfiFrame`], which
+//! the model gets as its `Io`), the status returned in a register ([`HotCall`]).
 
 #![allow(non_local_definitions)]
 
@@ -135,9 +136,9 @@ pub type FfiHotFn =
     unsafe extern "C" fn(object: *const (), frame: *mut FfiFrame, error: *mut FfiError) -> u32;
 
 /// A model's `derivatives` as a bare function of the library and the object it is called on,
-/// so that the host's hot call is one indirect call into the library, its arguments and the
-/// status in registers (a trait-object method would be three: the host's, abi_stable's shim
-/// and the implementation, with an `RResult` returned through memory between them).
+/// so that the host's hot call is one indirect call into the library, the frame's address and
+/// the status in registers (a trait-object method would be three: the host's, abi_stable's
+/// shim and the implementation, with an `RResult` returned through memory between them).
 #[repr(C)]
 #[derive(StableAbi, Clone, Copy)]
 pub struct FfiHotEntry {
