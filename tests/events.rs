@@ -29,6 +29,8 @@ struct Apogee {
     position: Vec<f64>,
     velocity: Vec<f64>,
     steps: u64,
+    /// Model-graph evaluations of the flight.
+    evaluations: u64,
 }
 
 /// Both ways of landing on the event (`integrator.event_landing`): integrating again to it,
@@ -68,6 +70,29 @@ fn fly(model: &Value, rtol: f64, landing: &str, label: &str) -> Apogee {
         position: state("motion.position_eci"),
         velocity: state("motion.velocity_eci"),
         steps: body["stats"]["steps"].as_u64().unwrap(),
+        evaluations: body["evaluations"].as_u64().unwrap(),
+    }
+}
+
+/// Landing on the dense output saves the step again to the crossing: in a flight that ends
+/// at its one event, both landings integrate the same steps up to the crossing, and the
+/// step landing then integrates to it once more (a DOPRI5 step, six evaluations).
+#[test]
+fn dense_output_landing_saves_the_step_to_the_crossing() {
+    let model = load("events_radial_kepler.json");
+    for rtol in [RTOL_TIGHT, RTOL_LOOSE] {
+        let step = fly(&model, rtol, "step", "kepler-evaluations");
+        let dense = fly(&model, rtol, "dense_output", "kepler-evaluations");
+        eprintln!(
+            "rtol {rtol:e}: evaluations {} (step landing), {} (dense output)",
+            step.evaluations, dense.evaluations
+        );
+        assert!(
+            dense.evaluations < step.evaluations,
+            "rtol {rtol:e}: dense output {} evaluations, step {}",
+            dense.evaluations,
+            step.evaluations
+        );
     }
 }
 

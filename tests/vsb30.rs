@@ -399,8 +399,11 @@ fn evaluations(f: &Flight) -> u64 {
 /// `integrator.event_landing` `dense_output` (the state at each crossing from the dense output
 /// the crossing was located on) against the default landing by a step: the figures move by
 /// far less than the convergence bounds at rtol 1e-5 (apogee 1 m, impact points
-/// 10 m; measured 0.3 mm and 2 mm), with fewer evaluations (no step again to each
-/// crossing; ~70 of ~32 000 here: most of this flight's phases end at a time).
+/// 10 m; measured 0.3 mm and 2 mm). Its evaluations are printed, not compared: the saving
+/// (no step again to each crossing, some 70 of ~32 000) is smaller than the difference the
+/// landing's round-off makes to the steps of every phase after the first crossing (after a
+/// round-off change of the models: 32 103 with the dense output against 32 056 by steps);
+/// tests/events.rs shows the saving on flights that end at their crossing.
 #[test]
 fn vsb30_dense_output_landing_stays_within_the_convergence_bounds() {
     let mut model = load("vsb30.json");
@@ -428,10 +431,6 @@ fn vsb30_dense_output_landing_stays_within_the_convergence_bounds() {
     }
     let (ea, eb) = (evaluations(&step), evaluations(&dense));
     println!("evaluations: step landing {ea}, dense-output landing {eb}");
-    assert!(
-        eb < ea,
-        "dense-output landing {eb} evaluations, step landing {ea}"
-    );
 }
 
 /// The roll rate (deg/s) against time of the stack and then the upper stack (to the yo-yo

@@ -423,7 +423,7 @@ pub fn derivatives_with_trig(
     let r_v = Vector3::new(0.0, 0.0, -radius);
     let centrifugal_v = omega_earth_v.cross(&omega_earth_v.cross(&r_v));
     let omega_earth_b = c_bv * omega_earth_v;
-    let dv = inputs.force_body / inputs.mass + c_be * inputs.gravitation_ecef
+    let dv = inputs.force_body * (1.0 / inputs.mass) + c_be * inputs.gravitation_ecef
         - c_bv * centrifugal_v
         - (omega + omega_earth_b).cross(&v);
 

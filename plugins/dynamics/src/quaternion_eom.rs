@@ -292,7 +292,8 @@ pub fn derivatives(state: &QuaternionState, inputs: &Euler231Inputs, t: f64) -> 
     let c_bi = state.dcm_body_from_eci();
     let c_ie = dcm_ecef_from_eci(t, inputs.omega_earth, inputs.earth_rotation_angle).transpose();
     let v = state.velocity_eci;
-    let a = c_bi.transpose() * inputs.force_body / inputs.mass + c_ie * inputs.gravitation_ecef;
+    let a =
+        c_bi.transpose() * inputs.force_body * (1.0 / inputs.mass) + c_ie * inputs.gravitation_ecef;
     let dq = quaternion_derivative(&state.quaternion, &state.omega_body);
     let dw = angular_acceleration(&state.omega_body, inputs);
     [

@@ -257,7 +257,7 @@ impl RailLaunch {
         let omega = Vector3::new(0.0, 0.0, io.scalar(self.earth.rotation_rate));
         let r = self.r0 + d * self.s;
         let force = self.c_be.transpose() * Vector3::from(io.vector3(self.inputs.force_body));
-        let specific = force / m + Vector3::from(io.vector3(self.inputs.gravitation_ecef))
+        let specific = force * (1.0 / m) + Vector3::from(io.vector3(self.inputs.gravitation_ecef))
             - omega.cross(&omega.cross(&r));
         let along = self.s.dot(&specific);
         // Frictionless (the default): no normal force needed. A non-finite normal force comes

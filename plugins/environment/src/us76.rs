@@ -286,7 +286,7 @@ fn closed_form_flow(z: f64) -> (FlowState, f64, f64) {
     let flow = FlowState {
         temperature_k: t_m * ratio,
         pressure_pa,
-        density_kg_m3: pressure_pa * M0_KG_MOL / (R_STAR_J_MOL_K * t_m),
+        density_kg_m3: pressure_pa * (M0_KG_MOL / (R_STAR_J_MOL_K * t_m)),
         speed_of_sound_m_s: speed_of_sound(t_m),
     };
     (flow, t_m, ratio)
