@@ -13,7 +13,7 @@ use rts_plugin_api::{Buffers, Declaration, ErrorKind, PortRole, StepAccepted, TR
 use crate::error::RunError;
 use crate::integrator::{OdeSystem, RhsError};
 use crate::wiring::{
-    upstream_of, Body, Node, PhasePlan, Producer, Variable, SLOT_PHASE, SLOT_TIME,
+    upstream_of, Body, InstanceLayout, Node, PhasePlan, Producer, Variable, SLOT_PHASE, SLOT_TIME,
 };
 
 /// A body with its store, ready to evaluate.
@@ -1046,17 +1046,8 @@ impl Evaluator {
                 if c.node_stage == 0 && !self.initialised[i] {
                     self.initialised[i] = true;
                     let l = &self.body.layouts[i];
-                    let (states, outputs) = self.store[l.state_slot..l.output_slot + l.n_outputs]
-                        .split_at_mut(l.n_states);
                     self.body.instances[i]
-                        .initialise(Buffers {
-                            time: t,
-                            stage: 0,
-                            inputs: buf,
-                            states,
-                            outputs,
-                            derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
-                        })
+                        .initialise(instance_buffers(l, t, buf, &mut self.store, dydt))
                         .map_err(|e| model_error(&self.body, i, "initialise", t, e))?;
                 }
             } else {
@@ -1287,21 +1278,9 @@ impl Evaluator {
             }
             let buf = &mut self.inputs[self.schedule.input_at[i] as usize..][..l.n_inputs];
             gather(buf, &self.store, &plan.gather[i]);
-            let (states, outputs) =
-                self.store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
             let r = f(
                 &mut *self.body.instances[i],
-                (
-                    Buffers {
-                        time: t,
-                        stage: 0,
-                        inputs: buf,
-                        states,
-                        outputs,
-                        derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
-                    },
-                    i,
-                ),
+                (instance_buffers(l, t, buf, &mut self.store, dydt), i),
             );
             if let Err(error) = r {
                 return Err(RunError::Model {
@@ -1406,6 +1385,27 @@ unsafe fn gather_checked_in_store(buf: &mut [f64], store: &[f64], from: &[u32]) 
         }
     }
     carry
+}
+
+/// The buffers of a checked call (stage 0) of the instance of layout `l` at `time` (s): its
+/// gathered `inputs`, its states and outputs in `store`, its derivatives in `dydt`.
+fn instance_buffers<'a>(
+    l: &InstanceLayout,
+    time: f64,
+    inputs: &'a [f64],
+    store: &'a mut [f64],
+    dydt: &'a mut [f64],
+) -> Buffers<'a> {
+    let (states, outputs) =
+        store[l.state_slot..l.output_slot + l.n_outputs].split_at_mut(l.n_states);
+    Buffers {
+        time,
+        stage: 0,
+        inputs,
+        states,
+        outputs,
+        derivatives: &mut dydt[l.y_offset..l.y_offset + l.n_states],
+    }
 }
 
 /// The error of `call` of instance `instance` of `body` at `time` (s).
