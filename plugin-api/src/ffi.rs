@@ -107,7 +107,9 @@ fn to_ffi(r: Result<(), ModelError>) -> RResult<(), FfiError> {
 
 /// The buffers of one hot `derivatives` call as the caller (the host) lays them out: the
 /// model's [`Io`](crate::io::Io) is this frame, which the library's entry hands on as it is.
-/// Every pointer is non-null and aligned (dangling for an empty buffer).
+/// Every pointer is non-null and aligned (dangling for an empty buffer). Each call has a
+/// frame of its own, made anew by [`HotCall::call`] and never read back: whatever a model
+/// does to its `Io` ends with the call.
 #[repr(C)]
 #[derive(StableAbi)]
 pub struct FfiFrame {
