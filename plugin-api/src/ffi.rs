@@ -748,16 +748,14 @@ impl DynLibrary {
         let declaration: Declaration = serde_json::from_str(created.declaration_json.as_str())
             .map_err(|e| ModelError::model(format!("invalid declaration from plugin: {e}")))?;
         let entry = created.model.hot_entry();
-        let lengths = buffer_lengths(&declaration);
         let hot = HotCall {
             call: entry.call,
             object: entry.object,
-            lengths,
+            lengths: buffer_lengths(&declaration),
         };
         Ok(DynInstance {
             model: created.model,
             hot,
-            lengths,
             declaration,
             _log: log_box,
         })
@@ -795,11 +793,10 @@ fn abi_error(path: &Path, e: LibraryError) -> LoadError {
 pub struct DynInstance {
     // Dropped before `_log`, which it may call.
     model: FfiModelBox,
-    /// The model's bare `derivatives` entry; its object lives in `model`.
+    /// The model's bare `derivatives` entry, with the declared buffer lengths; its object
+    /// lives in `model`.
     hot: HotCall,
     declaration: Declaration,
-    /// Declared lengths of the input, state and output buffers.
-    lengths: [usize; 3],
     _log: Box<LogSink>,
 }
 
@@ -811,7 +808,7 @@ impl Instance for DynInstance {
         to_result(self.model.initialise(FfiIo::from_buffers(b)))
     }
     fn buffer_lengths(&self) -> [usize; 3] {
-        self.lengths
+        self.hot.lengths()
     }
     fn hot_call(&self) -> HotCall {
         self.hot
