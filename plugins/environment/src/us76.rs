@@ -194,45 +194,72 @@ impl fmt::Display for Us76Error {
 
 impl std::error::Error for Us76Error {}
 
-/// Base molecular-scale temperature (K) and pressure (Pa) of each layer.
+/// One layer of the closed form: its base and the constants of its pressure ratio.
 #[derive(Clone, Copy)]
 struct LayerBase {
+    /// Molecular-scale temperature at the base, K.
     temperature_k: f64,
+    /// Pressure at the base, Pa.
     pressure_pa: f64,
+    /// Molecular-scale temperature gradient L, K/m'.
+    lapse_k_per_m: f64,
+    /// `L / T_b`, 1/m' (0 in the isothermal layers).
+    relative_lapse_per_m: f64,
+    /// `g0 M0 / (R* L)` in the gradient layers (dimensionless); `g0 M0 / (R* T_b)` (1/m')
+    /// in the isothermal layers.
+    pressure_exponent: f64,
 }
 
 /// `g0 M0 / R*`, K/m'.
 const HYDROSTATIC_K_M: f64 = G0_M_S2 * M0_KG_MOL / R_STAR_J_MOL_K;
 
-/// Pressure ratio `dh` (m') above the base of a layer of base temperature `t_b` (K) and
-/// gradient `lapse` (K/m'): `(t_b / t)^(g0 M0 / (R* lapse))` as `exp` of the exponent times
-/// `ln(t_b / t)`: within 3 eps relative of `powf` (tested; 2 eps measured: the exponent
-/// times the logarithm stays below 2.9 in magnitude in every layer, so the roundings of the
-/// logarithm and of the product move exp's argument by a few eps of it) at about half the
-/// cost.
-fn pressure_ratio(t_b: f64, lapse: f64, dh: f64) -> f64 {
-    if lapse == 0.0 {
-        (-HYDROSTATIC_K_M * dh / t_b).exp()
-    } else {
-        (HYDROSTATIC_K_M / lapse * (t_b / (t_b + lapse * dh)).ln()).exp()
+impl LayerBase {
+    fn new(temperature_k: f64, pressure_pa: f64, lapse_k_per_m: f64) -> Self {
+        let (relative_lapse_per_m, pressure_exponent) = if lapse_k_per_m == 0.0 {
+            (0.0, HYDROSTATIC_K_M / temperature_k)
+        } else {
+            (
+                lapse_k_per_m / temperature_k,
+                HYDROSTATIC_K_M / lapse_k_per_m,
+            )
+        };
+        LayerBase {
+            temperature_k,
+            pressure_pa,
+            lapse_k_per_m,
+            relative_lapse_per_m,
+            pressure_exponent,
+        }
+    }
+
+    /// Pressure ratio `p / p_b` at `dh` (m') above the base: `exp(-g0 M0 dh / (R* T_b))` in
+    /// an isothermal layer, `(T_b / T)^(g0 M0 / (R* L))` in a gradient layer as
+    /// `exp(-(g0 M0 / (R* L)) ln_1p((L / T_b) dh))`. The gradient layers' form never rounds
+    /// the temperature `T_b + L dh` on the way (`powf` of `T_b / T` does, 18 eps from the
+    /// exact power): within 4 eps of the exact ratio of its inputs (tested against
+    /// `data/us76_pressure_ratio.csv`; 3.4 eps measured every 10 m'), and its chain of
+    /// operations after `dh` is a product, `ln_1p` and `exp`, without a division.
+    fn pressure_ratio(&self, dh: f64) -> f64 {
+        if self.lapse_k_per_m == 0.0 {
+            (-self.pressure_exponent * dh).exp()
+        } else {
+            (-self.pressure_exponent * (self.relative_lapse_per_m * dh).ln_1p()).exp()
+        }
     }
 }
 
 fn layer_bases() -> &'static [LayerBase; 7] {
     static BASES: OnceLock<[LayerBase; 7]> = OnceLock::new();
     BASES.get_or_init(|| {
-        let mut bases = [LayerBase {
-            temperature_k: T_SEA_LEVEL_K,
-            pressure_pa: P_SEA_LEVEL_PA,
-        }; 7];
+        let mut bases = [LayerBase::new(T_SEA_LEVEL_K, P_SEA_LEVEL_PA, LAPSE[0]); 7];
         for i in 1..7 {
             let below = bases[i - 1];
             let dh = H_BASE[i] - H_BASE[i - 1];
-            bases[i] = LayerBase {
-                temperature_k: below.temperature_k + LAPSE[i - 1] * dh,
-                pressure_pa: below.pressure_pa
-                    * pressure_ratio(below.temperature_k, LAPSE[i - 1], dh),
-            };
+            bases[i] = LayerBase::new(
+                below.temperature_k + LAPSE[i - 1] * dh,
+                below.pressure_pa * below.pressure_ratio(dh),
+                LAPSE[i],
+            );
         }
         bases
     })
@@ -262,8 +289,8 @@ fn closed_form_tm_p(z: f64) -> (f64, f64) {
     let base = layer_bases()[layer];
     let dh = h - H_BASE[layer];
     (
-        base.temperature_k + LAPSE[layer] * dh,
-        base.pressure_pa * pressure_ratio(base.temperature_k, LAPSE[layer], dh),
+        base.temperature_k + base.lapse_k_per_m * dh,
+        base.pressure_pa * base.pressure_ratio(dh),
     )
 }
 
@@ -927,29 +954,58 @@ mod tests {
         (checked, worst)
     }
 
-    /// The pressure ratio of the gradient layers (exp of the exponent times the logarithm)
-    /// against `powf` of the same ratio, every 10 m' of every gradient layer to its top
-    /// (86 km geometric for the last): within 3 eps relative (6.7e-16; 4.4e-16 measured
-    /// worst, the bound leaving room for another libm's exp and ln). powf is itself within
-    /// one ulp of the exact power; the standard's tables have 5 to 6 significant digits.
+    /// Each layer's pressure ratio against the exact ratio of its double-precision inputs
+    /// (data/us76_pressure_ratio.csv: mpmath at 200 bits, every 250 m' of every layer to its
+    /// top, generated by data/us76_pressure_ratio.py beside it): within 4 eps relative
+    /// (8.9e-16; 3.4 eps measured over every 10 m', the bound leaving room for another libm's
+    /// `exp` and `ln_1p`, and for the reference's rounding to a double). Three roundings of
+    /// the inputs (`L / T_b`, its product with dh, the exponent) reach `exp`'s argument
+    /// multiplied by it (below 2.9 in magnitude in every layer); the form `powf` of
+    /// `T_b / (T_b + L dh)` is 18 eps off (the rounded temperature's error times the
+    /// exponent, up to 34). The standard's tables have 5 to 6 significant digits.
     #[test]
-    fn gradient_layers_pressure_ratio_is_powf_to_two_ulp() {
+    fn pressure_ratio_is_within_four_eps_of_the_exact_ratio() {
+        let csv = include_str!("../data/us76_pressure_ratio.csv");
+        let (mut checked, mut worst) = (0, 0.0_f64);
+        for (i, line) in csv.lines().enumerate().skip(1) {
+            let fields: Vec<&str> = line.split(',').collect();
+            let parse = |k: usize| -> f64 {
+                fields[k]
+                    .parse()
+                    .unwrap_or_else(|e| panic!("us76_pressure_ratio.csv line {}: {e}", i + 1))
+            };
+            let (layer, dh, want) = (parse(0) as usize, parse(1), parse(2));
+            let got = layer_bases()[layer].pressure_ratio(dh);
+            worst = worst.max((got - want).abs() / want);
+            checked += 1;
+        }
+        println!("pressure ratio against the exact: worst relative {worst:e}");
+        assert_eq!(checked, 347, "rows of us76_pressure_ratio.csv");
+        assert!(worst <= 4.0 * f64::EPSILON, "{worst:e}");
+    }
+
+    /// The gradient layers' pressure ratio against `powf` of the rounded temperature ratio
+    /// every 10 m' of every gradient layer (a check of every altitude, where the test above
+    /// checks every 250 m' against the exact): within 24 eps, the 18 eps of `powf`'s form
+    /// and the 4 of this one's (above) apart at most.
+    #[test]
+    fn gradient_layers_pressure_ratio_is_near_powf_everywhere() {
         let top = geopotential_altitude(CLOSED_FORM_MAX_ALTITUDE_M);
         let mut worst: f64 = 0.0;
         for layer in (0..7).filter(|&k| LAPSE[k] != 0.0) {
-            let t_b = layer_bases()[layer].temperature_k;
+            let base = layer_bases()[layer];
             let end = H_BASE.get(layer + 1).copied().unwrap_or(top);
             let mut dh = 0.0;
             while H_BASE[layer] + dh <= end {
                 let lapse = LAPSE[layer];
+                let t_b = base.temperature_k;
                 let want = (t_b / (t_b + lapse * dh)).powf(HYDROSTATIC_K_M / lapse);
-                let got = pressure_ratio(t_b, lapse, dh);
-                worst = worst.max((got - want).abs() / want);
+                worst = worst.max((base.pressure_ratio(dh) - want).abs() / want);
                 dh += 10.0;
             }
         }
-        println!("exp-ln pressure ratio against powf: worst relative {worst:e}");
-        assert!(worst <= 3.0 * f64::EPSILON, "{worst:e}");
+        println!("ln_1p pressure ratio against powf: worst relative {worst:e}");
+        assert!(worst <= 24.0 * f64::EPSILON, "{worst:e}");
     }
 
     #[test]
