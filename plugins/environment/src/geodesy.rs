@@ -37,6 +37,14 @@ const ITERATION_RADII: [f64; 2] = [0.85, 32.0];
 /// The distance from the axis, in units of a, above which [`Ellipsoid::geodetic_by_iteration`]
 /// converts (6 mm for the Earth): nearer, its ratios underflow.
 const ITERATION_MIN_AXIS_DISTANCE: f64 = 1e-9;
+/// The largest flattening at which [`Ellipsoid::geodetic_by_iteration`] stops after its
+/// Halley step near the surface (WGS-84's and GRS 80's 1/298.257 are below it).
+const HALLEY_ONLY_MAX_FLATTENING: f64 = 0.0034;
+/// The half-width of the shell about the surface, in units of the ellipsoid's own axes,
+/// within which [`Ellipsoid::geodetic_by_iteration`] stops after its Halley step:
+/// `(p / a)^2 + (z / b)^2` within `(1 +- δ)^2`, heights within about δ a (32 km for the
+/// Earth), where one Halley step is at round-off (tested with the heights around it).
+const HALLEY_ONLY_SHELL: f64 = 0.005;
 
 impl Ellipsoid {
     /// WGS-84: a = 6378137 m, f = 1/298.257223563.
@@ -93,11 +101,12 @@ impl Ellipsoid {
 
     /// Geodetic coordinates of an ECEF position (m).
     ///
-    /// From 0.85 a to 32 a on ellipsoids of flattening up to 0.01 (the Earth's), one Halley and
-    /// one Newton step on the parametric latitude (Fukushima 2006, then Newton);
-    /// elsewhere the closed form of Vermeille (2002) with Karney's (GeographicLib
-    /// `Geocentric`) treatment of cancellation, the equatorial plane inside the evolute,
-    /// spheres and prolate spheroids. Round-off level (tested: < 1e-14 rad, < 1e-7 m) from
+    /// From 0.85 a to 32 a on ellipsoids of flattening up to 0.01 (the Earth's), one Halley step
+    /// on the parametric latitude (Fukushima 2006) and one Newton step (not within some 32 km
+    /// of the surface of ellipsoids up to the Earth's flattening: not needed there); elsewhere
+    /// the closed form of Vermeille (2002) with Karney's (GeographicLib `Geocentric`) treatment
+    /// of cancellation, the equatorial plane inside the evolute, spheres and prolate
+    /// spheroids. Round-off level (tested: < 1e-14 rad, < 1e-7 m) from
     /// the centre to 1e8 m.
     /// The height is that of the nearest surface point. On the Z axis the longitude is 0; the
     /// centre of an oblate ellipsoid maps to the north pole at height -b. Beyond 2a/epsilon
@@ -190,16 +199,32 @@ impl Ellipsoid {
             && r2 <= outer * outer * a2
     }
 
+    /// Whether one Halley step from T0 is at round-off at `r` (ECEF, m) within
+    /// [`Ellipsoid::iterates_at`]: a flattening up to [`HALLEY_ONLY_MAX_FLATTENING`] and
+    /// `(p / a)^2 + (z / b)^2` within `(1 +- HALLEY_ONLY_SHELL)^2`, compared as
+    /// `(1 - f)^2 p^2 + z^2` against `b^2 (1 +- δ)^2` (no division).
+    #[inline]
+    fn halley_suffices_at(&self, r: &Vector3<f64>) -> bool {
+        let ec = 1.0 - self.f;
+        let q = ec * ec * (r.x * r.x + r.y * r.y) + r.z * r.z;
+        let b = self.a * ec;
+        let (inner, outer) = (b * (1.0 - HALLEY_ONLY_SHELL), b * (1.0 + HALLEY_ONLY_SHELL));
+        self.f <= HALLEY_ONLY_MAX_FLATTENING && q >= inner * inner && q <= outer * outer
+    }
+
     /// [`Ellipsoid::geodetic_and_trig`] where [`Ellipsoid::iterates_at`] holds: the latitude
     /// equation solved for the tangent T of the parametric latitude,
     /// `g(T) = P T - (1 - f) Z - e^2 T / sqrt(1 + T^2) = 0` (P = p / a, Z = |z| / a), by one
     /// Halley step from T0 = Z / ((1 - f) P) (exact on the surface) in Fukushima's (2006)
     /// division-free form, then one Newton step, T kept as a ratio S / C throughout: a chain
     /// of four square roots and one division (Vermeille's has five roots, a cube root and
-    /// five divisions). One Halley step alone is at round-off only within some 30 km of the
-    /// surface (1e-15 at 100 km, 4e-13 at 1000 km); the Newton step after it brings the
-    /// latitude's sine and cosine to within 4e-16 of those of the exact latitude from 0.85 a
-    /// to 32 a (tests; measured 3.3e-16), the height within 4 eps |r| as the closed form's.
+    /// five divisions). One Halley step alone is at round-off only within some 50 km of the
+    /// surface on the Earth's flattening (1e-15 at 100 km, 4e-13 at 1000 km; 10 km at
+    /// f = 0.01), so the Newton step after it is left out only within
+    /// [`Ellipsoid::halley_suffices_at`]'s shell (three square roots on the chain there);
+    /// elsewhere it brings the latitude's sine and cosine to within 4e-16 of those of the
+    /// exact latitude from 0.85 a to 32 a (tests; measured 3.3e-16 on both paths), the
+    /// height within 4 eps |r| as the closed form's.
     #[inline]
     fn geodetic_by_iteration<const ANGLES: bool>(
         &self,
@@ -222,14 +247,17 @@ impl Ellipsoid {
         let b0 = 1.5 * e2 * e2 * s0 * s0 * c0 * c0 * big_p * (a0 - ec);
         let s1 = d0 * f0 - b0 * s0;
         let c1 = f0 * f0 - b0 * c0;
-        // Newton: T - g / g' = (S G' - G A^2) / (C G') with G = g C A, G' = g' A^3.
-        let a1_squared = s1 * s1 + c1 * c1;
-        let a1 = a1_squared.sqrt();
-        let g = (big_p * s1 - ec * s0 * c1) * a1 - e2 * s1 * c1;
-        let g_prime = big_p * a1_squared * a1 - e2 * c1 * c1 * c1;
-        let s2 = s1 * g_prime - g * a1_squared;
-        // tan(latitude) = T / (1 - f) = s2 / ((1 - f) c2).
-        let c2 = ec * c1 * g_prime;
+        // tan(latitude) = T / (1 - f) = s2 / c2.
+        let (s2, c2) = if self.halley_suffices_at(r) {
+            (s1, ec * c1)
+        } else {
+            // Newton: T - g / g' = (S G' - G A^2) / (C G') with G = g C A, G' = g' A^3.
+            let a1_squared = s1 * s1 + c1 * c1;
+            let a1 = a1_squared.sqrt();
+            let g = (big_p * s1 - ec * s0 * c1) * a1 - e2 * s1 * c1;
+            let g_prime = big_p * a1_squared * a1 - e2 * c1 * c1 * c1;
+            (s1 * g_prime - g * a1_squared, ec * c1 * g_prime)
+        };
         let norm = (s2 * s2 + c2 * c2).sqrt();
         let inv_norm = 1.0 / norm;
         let (sin_lat, cos_lat) = (s2 * inv_norm, c2 * inv_norm);
@@ -604,10 +632,12 @@ mod tests {
         println!("worst dh {worst_h:.2} eps |r|, dlat {worst_lat:e} rad, dC {worst_c:e}");
     }
 
-    /// The iteration (Halley, then Newton) over its whole domain, on WGS-84 and on a flatter
-    /// ellipsoid at its flattening bound: round trips from geodetic coordinates whose ECEF
-    /// positions lie from 0.85 a to 32 a (-900 km to 1.9e8 m; -850 km for f = 0.01), every
-    /// 0.1 deg of latitude with the poles, 1e-7 deg from them (p = 1 cm) and the equator.
+    /// The iteration (Halley, then Newton outside the Halley-only shell) over its whole
+    /// domain, on WGS-84, on an ellipsoid at the Halley-only flattening bound and on a
+    /// flatter one at the iteration's (Newton everywhere): round trips from geodetic
+    /// coordinates whose ECEF positions lie from 0.85 a to 32 a (-900 km to 1.9e8 m; -850 km
+    /// for the other two), every 0.1 deg of latitude with the poles, 1e-7 deg from them
+    /// (p = 1 cm) and the equator.
     /// Bounds as the closed form's round trip above: height within 4 eps |r| (the position is
     /// known to an ulp of |r|; measured 3.3 eps |r|), latitude within 1e-15 rad, the NED
     /// rotation within 4e-16 of the angles' (measured 3.3e-16); the latitude's sine and
@@ -621,6 +651,13 @@ mod tests {
             (
                 Ellipsoid {
                     a: 6.4e6,
+                    f: HALLEY_ONLY_MAX_FLATTENING,
+                },
+                -8.5e5,
+            ),
+            (
+                Ellipsoid {
+                    a: 6.4e6,
                     f: ITERATION_MAX_FLATTENING,
                 },
                 -8.5e5,
@@ -629,6 +666,9 @@ mod tests {
             let mut heights: Vec<f64> = vec![deepest, -1.0e4, -1e-3, 0.0, 1e-3, 4.0e5, 1.9e8];
             heights
                 .extend((0..=36).map(|i| deepest + (1.9e8 - deepest) * (i as f64 / 36.0).powi(3)));
+            // Every 2 km across the Halley-only shell (32 km) and to 60 km on either side,
+            // where one Halley step alone reaches 4.4e-16 (a shell of 0.0095 fails here).
+            heights.extend((-30..=30).map(|i| 2.0e3 * f64::from(i)));
             let mut lats_deg: Vec<f64> = (0..=1800).map(|i| -90.0 + 0.1 * i as f64).collect();
             lats_deg.extend([-89.999_999_9, 89.999_999_9, 1e-9, -1e-9]);
             let (mut worst_h, mut worst_lat, mut worst_c, mut worst_trig, mut worst_dh) =
@@ -676,6 +716,27 @@ mod tests {
                  form's {worst_trig_cf:e}); heights {worst_dh:.2} eps |r| apart",
                 e.f
             );
+        }
+    }
+
+    /// The Halley-only shell: heights within about δ a = 31.9 km of the WGS-84 surface at
+    /// every latitude; not beyond 33 km, not for ellipsoids flatter than its bound.
+    #[test]
+    fn halley_only_shell_bounds() {
+        let e = WGS84;
+        let flatter = Ellipsoid {
+            a: e.a,
+            f: 1.01 * HALLEY_ONLY_MAX_FLATTENING,
+        };
+        for lat_deg in [0.0_f64, 30.0, 45.0, 60.0, 89.0, -89.999_999_9] {
+            let at = |h: f64| e.geodetic_to_ecef(lat_deg.to_radians(), 0.4, h);
+            for h in [-31.0e3, -1.0e3, 0.0, 1.0e3, 31.0e3] {
+                assert!(e.halley_suffices_at(&at(h)), "lat {lat_deg} h {h}");
+                assert!(!flatter.halley_suffices_at(&at(h)), "lat {lat_deg} h {h}");
+            }
+            for h in [-33.0e3, 33.0e3, 1.0e5] {
+                assert!(!e.halley_suffices_at(&at(h)), "lat {lat_deg} h {h}");
+            }
         }
     }
 
